@@ -1,0 +1,57 @@
+//! `firmware-sim`: the host-side harness around the `policy-core` firmware.
+//!
+//! - [`infer`]: the `infer` command, JSON lines of scans and targets in, actions out;
+//! - [`synthetic`]: random rooms with walls, boxes and pillars, ray-cast analytically, as
+//!   realistic observations for checking the int8 path until the simulator records real ones;
+//! - [`compare`]: the accuracy of one weights file against another on such observations.
+
+pub mod compare;
+pub mod infer;
+pub mod synthetic;
+
+use std::fmt;
+use std::path::Path;
+
+/// A weights file read into memory, kept alive for the borrowing [`policy_core::Policy`].
+pub struct WeightsFile {
+    /// Where it came from.
+    pub path: String,
+    /// Its bytes.
+    pub bytes: Vec<u8>,
+}
+
+/// A weights file that could not be used.
+#[derive(Debug)]
+pub enum WeightsError {
+    /// The file could not be read.
+    Io(String, std::io::Error),
+    /// The file is not a valid weights file.
+    Decode(String, policy_core::DecodeError),
+}
+
+impl fmt::Display for WeightsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            WeightsError::Io(path, e) => write!(f, "cannot read weights file {path}: {e}"),
+            WeightsError::Decode(path, e) => write!(f, "{path} is not a valid weights file: {e:?}"),
+        }
+    }
+}
+
+impl std::error::Error for WeightsError {}
+
+impl WeightsFile {
+    /// Reads a file and checks that it decodes.
+    pub fn read(path: &Path) -> Result<Self, WeightsError> {
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| WeightsError::Io(name.clone(), e))?;
+        let file = WeightsFile { path: name, bytes };
+        file.policy()?;
+        Ok(file)
+    }
+
+    /// The decoded policy.
+    pub fn policy(&self) -> Result<policy_core::Policy<'_>, WeightsError> {
+        policy_core::Policy::from_bytes(&self.bytes).map_err(|e| WeightsError::Decode(self.path.clone(), e))
+    }
+}

@@ -1,0 +1,35 @@
+//! `policy-core`: the on-robot runtime of a learned map-less navigation policy
+//! (Pfeiffer et al., "Reinforced Imitation", RA-L 2018).
+//!
+//! `#![no_std]`, no allocator, no panics. Everything here runs unchanged on a Cortex-M4F
+//! controller and inside the host trainer, so that training and deployment share one
+//! implementation of every step that touches the data:
+//!
+//! - [`obs`]: 1080-beam laser scan + relative target -> the 38-value observation
+//!   (min-pooling into sectors, normalisation to [-1, 1], the rules for bad readings);
+//! - [`weights`]: the postcard weights file (header, layers, CRC-32), decoded zero-copy from
+//!   flash, every defect reported as a distinct [`weights::DecodeError`];
+//! - [`mlp`]: the f32 forward pass over static buffers sized at compile time ([`mlp::Workspace`]);
+//! - [`quant`]: the int8 path (per-channel symmetric weights, int32 accumulators, fixed-point
+//!   requantisation as in TFLite Micro / CMSIS-NN, tanh by an interpolated table) and the
+//!   quantiser that produces it;
+//! - [`policy`]: a decoded model plus its observation config: scan and target in, (v, omega) out.
+//!
+//! Design goals, in order: (1) never act on bad data: every failure is a typed error,
+//! (2) bounded memory and time known at compile time, (3) bit-identical int8 results on every
+//! target, (4) speed.
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod crc32;
+pub mod mlp;
+pub mod obs;
+pub mod policy;
+pub mod quant;
+pub mod weights;
+
+pub use mlp::Workspace;
+pub use obs::{ObsConfig, ObsError, ObsReport, Target};
+pub use policy::{Action, Policy, StepError};
+pub use weights::{DecodeError, Model, NumericKind};

@@ -1,0 +1,139 @@
+//! The f32 forward pass and the static buffers both numeric paths run in.
+//!
+//! A dense layer is `y_c = act(b_c + sum_i W[c][i] x_i)` with `W` row-major in the weights
+//! file, read in place as little-endian f32. The dot product keeps 8 partial sums so that the
+//! compiler can use SIMD lanes (and the Cortex-M4F can pipeline `vmla.f32`); the summation
+//! order therefore differs from a naive loop, by a few ulp, which the f64 reference tests bound.
+
+use crate::obs::MAX_OBSERVATION;
+use crate::weights::{ACTIONS, Activation, Model};
+
+/// Buffers for one inference with layers at most `WIDTH` wide, allocated by the caller
+/// (typically as a `static` on the controller). Its size is fixed at compile time:
+/// `size_of::<Workspace<WIDTH>>() = 4 * 64 + 2 * 4 * WIDTH + 2 * WIDTH` bytes.
+#[derive(Clone, Debug)]
+pub struct Workspace<const WIDTH: usize> {
+    pub(crate) observation: [f32; MAX_OBSERVATION],
+    pub(crate) real: [[f32; WIDTH]; 2],
+    pub(crate) quantised: [[i8; WIDTH]; 2],
+}
+
+/// Capacity of [`DefaultWorkspace`]: the paper's widest layer (1000) rounded up.
+pub const DEFAULT_WIDTH: usize = 1024;
+
+/// A workspace for the paper's network (widest layer 1000): 10,496 bytes.
+pub type DefaultWorkspace = Workspace<DEFAULT_WIDTH>;
+
+impl<const WIDTH: usize> Workspace<WIDTH> {
+    /// Zeroed buffers; `const`, so it can initialise a `static`.
+    pub const fn new() -> Self {
+        Workspace { observation: [0.0; MAX_OBSERVATION], real: [[0.0; WIDTH]; 2], quantised: [[0; WIDTH]; 2] }
+    }
+
+    /// The observation written by the last [`crate::Policy::step`] (length `sectors + 2`).
+    pub fn observation(&self, len: usize) -> &[f32] {
+        self.observation.get(..len).unwrap_or(&self.observation)
+    }
+}
+
+impl<const WIDTH: usize> Default for Workspace<WIDTH> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Why an inference produced no action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum InferError {
+    /// The model has a layer wider than the workspace.
+    WorkspaceTooSmall {
+        /// Widest layer of the model.
+        needed: usize,
+        /// `WIDTH` of the workspace.
+        capacity: usize,
+    },
+    /// The input is not the model's input width.
+    InputLength {
+        /// Input width of the model.
+        expected: usize,
+        /// Values given.
+        found: usize,
+    },
+    /// The input holds NaN or an infinity.
+    NonFiniteInput,
+    /// The network produced NaN or an infinity (possible only for f32 weights that overflow).
+    NonFiniteOutput,
+}
+
+/// Checks the input against the model and the workspace.
+pub(crate) fn check_input<const WIDTH: usize>(model: &Model<'_>, input: &[f32]) -> Result<(), InferError> {
+    if model.max_width() > WIDTH {
+        return Err(InferError::WorkspaceTooSmall { needed: model.max_width(), capacity: WIDTH });
+    }
+    let expected = model.header().layer_sizes.first().map_or(0, |&w| usize::from(w));
+    if input.len() != expected {
+        return Err(InferError::InputLength { expected, found: input.len() });
+    }
+    if input.iter().any(|x| !x.is_finite()) {
+        return Err(InferError::NonFiniteInput);
+    }
+    Ok(())
+}
+
+/// Dot product of a row of little-endian f32 bytes with `x`, in 8 interleaved partial sums.
+pub fn dot_f32(row: &[u8], x: &[f32]) -> f32 {
+    const LANES: usize = 8;
+    let (weights, _) = row.as_chunks::<4>();
+    let (w_blocks, w_tail) = weights.as_chunks::<LANES>();
+    let (x_blocks, x_tail) = x.as_chunks::<LANES>();
+    let mut partial = [0.0f32; LANES];
+    for (wb, xb) in w_blocks.iter().zip(x_blocks) {
+        for ((p, w), x) in partial.iter_mut().zip(wb).zip(xb) {
+            *p += f32::from_le_bytes(*w) * x;
+        }
+    }
+    let tail: f32 = w_tail.iter().zip(x_tail).map(|(w, x)| f32::from_le_bytes(*w) * x).sum();
+    // Pairwise reduction of the lanes: fixed order, so the result is deterministic.
+    let [a, b, c, d, e, f, g, h] = partial;
+    ((a + e) + (c + g)) + ((b + f) + (d + h)) + tail
+}
+
+fn activate(activation: Activation, x: f32) -> f32 {
+    match activation {
+        Activation::Tanh => libm::tanhf(x),
+        Activation::Relu => x.max(0.0),
+    }
+}
+
+/// f32 forward pass: `input` (already checked) -> the output layer's tanh values in [-1, 1].
+pub(crate) fn forward_f32<const WIDTH: usize>(
+    model: &Model<'_>,
+    input: &[f32],
+    buffers: &mut [[f32; WIDTH]; 2],
+) -> [f32; ACTIONS] {
+    let header = model.header();
+    let [front, back] = buffers;
+    let (mut src, mut dst) = (front, back);
+    for (slot, x) in src.iter_mut().zip(input) {
+        *slot = *x;
+    }
+    let layers = model.layers();
+    let mut width = input.len();
+    let mut out = [0.0f32; ACTIONS];
+    for (index, (layer, &outputs)) in layers.iter().zip(header.layer_sizes.iter().skip(1)).enumerate() {
+        let outputs = usize::from(outputs);
+        let is_output = index + 1 == layers.len();
+        let activation = if is_output { Activation::Tanh } else { header.hidden_activation };
+        let x = src.get(..width).unwrap_or(&[]);
+        let rows = layer.weights.chunks_exact(4 * width.max(1));
+        let (bias, _) = layer.bias.as_chunks::<4>();
+        let y: &mut [f32] = if is_output { &mut out } else { dst.get_mut(..outputs).unwrap_or(&mut []) };
+        for ((y, row), b) in y.iter_mut().zip(rows).zip(bias) {
+            *y = activate(activation, dot_f32(row, x) + f32::from_le_bytes(*b));
+        }
+        core::mem::swap(&mut src, &mut dst);
+        width = outputs;
+    }
+    out
+}

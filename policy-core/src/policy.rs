@@ -1,0 +1,100 @@
+//! A decoded model with its observation pipeline: scan and target in, (v, omega) out.
+
+use crate::mlp::{InferError, Workspace, check_input, forward_f32};
+use crate::obs::{ObsError, ObsReport, Target, observe};
+use crate::quant::forward_int8;
+use crate::weights::{DecodeError, Model, NumericKind};
+
+/// A velocity command: the deterministic action (the mean of the trained Gaussian policy).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Action {
+    /// Linear velocity, m/s.
+    pub v: f32,
+    /// Angular velocity, rad/s, counter-clockwise positive.
+    pub omega: f32,
+}
+
+/// Why [`Policy::step`] produced no action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum StepError {
+    /// The scan or target could not be turned into an observation.
+    Observation(ObsError),
+    /// The network could not be evaluated.
+    Inference(InferError),
+}
+
+impl From<ObsError> for StepError {
+    fn from(e: ObsError) -> Self {
+        StepError::Observation(e)
+    }
+}
+
+impl From<InferError> for StepError {
+    fn from(e: InferError) -> Self {
+        StepError::Inference(e)
+    }
+}
+
+/// A navigation policy u = pi(y, g) ready to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Policy<'a> {
+    model: Model<'a>,
+}
+
+impl<'a> Policy<'a> {
+    /// Decodes a weights file (see [`Model::from_bytes`]).
+    pub fn from_bytes(file: &'a [u8]) -> Result<Self, DecodeError> {
+        Model::from_bytes(file).map(Policy::new)
+    }
+
+    /// Wraps a decoded model.
+    pub fn new(model: Model<'a>) -> Self {
+        Policy { model }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model<'a> {
+        &self.model
+    }
+
+    /// The output layer's tanh values in [-1, 1] for an observation, before de-normalisation.
+    pub fn raw_output<const WIDTH: usize>(
+        &self,
+        observation: &[f32],
+        workspace: &mut Workspace<WIDTH>,
+    ) -> Result<[f32; 2], InferError> {
+        check_input::<WIDTH>(&self.model, observation)?;
+        let out = match self.model.header().numeric {
+            NumericKind::F32 => forward_f32(&self.model, observation, &mut workspace.real),
+            NumericKind::Int8 => forward_int8(&self.model, observation, &mut workspace.quantised),
+        };
+        if out.iter().all(|t| t.is_finite()) { Ok(out) } else { Err(InferError::NonFiniteOutput) }
+    }
+
+    /// The action for an observation (as built by [`crate::obs::observe`]).
+    pub fn act<const WIDTH: usize>(
+        &self,
+        observation: &[f32],
+        workspace: &mut Workspace<WIDTH>,
+    ) -> Result<Action, InferError> {
+        let [tv, tw] = self.raw_output(observation, workspace)?;
+        let [rv, rw] = &self.model.header().actions;
+        Ok(Action { v: rv.denormalise(tv), omega: rw.denormalise(tw) })
+    }
+
+    /// Builds the observation from `scan` and `target` into the workspace (see
+    /// [`Workspace::observation`]) and returns the action and what the scan contained.
+    pub fn step<const WIDTH: usize>(
+        &self,
+        scan: &[f32],
+        target: Target,
+        workspace: &mut Workspace<WIDTH>,
+    ) -> Result<(Action, ObsReport), StepError> {
+        let config = &self.model.header().observation;
+        let report = observe(config, scan, target, &mut workspace.observation)?;
+        let observation = workspace.observation;
+        let action = self.act(observation.get(..config.observation_len()).unwrap_or(&[]), workspace)?;
+        Ok((action, report))
+    }
+}

@@ -1,0 +1,86 @@
+//! The int8 forward pass.
+
+use super::Requant;
+use super::tanh::tanh_q12_to_q15;
+use crate::weights::{ACTIONS, Activation, LayerRecord, Model};
+
+/// Requantised tanh layers produce Q3.12 in an i16.
+const Q12_MIN: i32 = i16::MIN as i32;
+const Q12_MAX: i32 = i16::MAX as i32;
+
+/// `acc_c = bias_c + sum_i x_i w_ci` and the channel's requantisation, for each output channel.
+fn accumulators<'l>(layer: &'l LayerRecord<'_>, x: &'l [i8]) -> impl Iterator<Item = (i32, Requant)> + 'l {
+    let rows = layer.weights.chunks_exact(x.len().max(1));
+    let (bias, _) = layer.bias.as_chunks::<4>();
+    let (requant, _) = layer.requant.as_chunks::<{ Requant::BYTES }>();
+    rows.zip(bias).zip(requant).map(move |((row, b), r)| {
+        let dot =
+            row.iter().zip(x).fold(0i32, |acc, (&w, &x)| acc.wrapping_add(i32::from(w as i8) * i32::from(x)));
+        // Validated at decode; a zero multiplier (an all-zero channel) is the fallback.
+        let r = Requant::from_bytes(r).unwrap_or(Requant { multiplier: 0, shift: 0 });
+        (i32::from_le_bytes(*b).saturating_add(dot), r)
+    })
+}
+
+/// Q3.12 pre-activation -> tanh in Q15.
+fn tanh_q15(acc: i32, requant: Requant) -> i32 {
+    tanh_q12_to_q15(requant.apply(acc).clamp(Q12_MIN, Q12_MAX))
+}
+
+/// Q15 tanh -> int8 at scale 1/128, rounding half up.
+fn q15_to_int8(t: i32) -> i8 {
+    ((t + 128) >> 8).clamp(-127, 127) as i8
+}
+
+/// int8 forward pass: `input` (already checked) -> the output layer's tanh values in [-1, 1].
+pub(crate) fn forward_int8<const WIDTH: usize>(
+    model: &Model<'_>,
+    input: &[f32],
+    buffers: &mut [[i8; WIDTH]; 2],
+) -> [f32; ACTIONS] {
+    let header = model.header();
+    let [front, back] = buffers;
+    let (mut src, mut dst) = (front, back);
+    for (slot, &x) in src.iter_mut().zip(input) {
+        *slot = super::quantize_input(x, header.input_scale);
+    }
+    let layers = model.layers();
+    let mut width = input.len();
+    let mut out = [0.0f32; ACTIONS];
+    for (index, (layer, &outputs)) in layers.iter().zip(header.layer_sizes.iter().skip(1)).enumerate() {
+        let outputs = usize::from(outputs);
+        let x = src.get(..width).unwrap_or(&[]);
+        if index + 1 == layers.len() {
+            for (y, (acc, r)) in out.iter_mut().zip(accumulators(layer, x)) {
+                *y = tanh_q15(acc, r) as f32 / 32768.0;
+            }
+        } else {
+            let y = dst.get_mut(..outputs).unwrap_or(&mut []);
+            for (y, (acc, r)) in y.iter_mut().zip(accumulators(layer, x)) {
+                *y = match header.hidden_activation {
+                    Activation::Tanh => q15_to_int8(tanh_q15(acc, r)),
+                    Activation::Relu => r.apply(acc).clamp(0, 127) as i8,
+                };
+            }
+        }
+        core::mem::swap(&mut src, &mut dst);
+        width = outputs;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::q15_to_int8;
+
+    #[test]
+    fn q15_rounds_to_nearest_int8_step() {
+        assert_eq!(q15_to_int8(0), 0);
+        assert_eq!(q15_to_int8(127), 0);
+        assert_eq!(q15_to_int8(128), 1);
+        assert_eq!(q15_to_int8(-129), -1);
+        assert_eq!(q15_to_int8(32767), 127);
+        assert_eq!(q15_to_int8(-32767), -127);
+        assert_eq!(q15_to_int8(16384), 64);
+    }
+}

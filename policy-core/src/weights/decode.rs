@@ -1,0 +1,326 @@
+//! Zero-copy decoding and validation of a weights file.
+
+use super::{ACTIONS, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, NumericKind};
+use crate::crc32::crc32;
+use crate::obs::ObsConfigError;
+use crate::quant::Requant;
+
+/// Bytes of the CRC-32 trailer.
+const CRC_BYTES: usize = 4;
+
+/// A decoded, validated model whose weight arrays borrow the file's bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model<'a> {
+    header: Header<'a>,
+    layers: [LayerRecord<'a>; MAX_LAYERS],
+}
+
+/// The part of a file that failed to parse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// The version varint after the magic.
+    Version,
+    /// The body-length varint.
+    BodyLength,
+    /// The postcard header.
+    Header,
+    /// The postcard record of the layer with this index (0 = first hidden layer).
+    Layer(usize),
+}
+
+/// A field of a [`LayerRecord`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LayerField {
+    /// `weights`.
+    Weights,
+    /// `bias`.
+    Bias,
+    /// `weight_scales`.
+    WeightScales,
+    /// `requant`.
+    Requant,
+}
+
+/// A header whose values are out of range or contradict each other.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HeaderError {
+    /// Fewer than 2 layer sizes (an input and an output).
+    TooFewLayers,
+    /// A layer of width 0.
+    ZeroWidth {
+        /// Index into `layer_sizes`.
+        index: usize,
+    },
+    /// The input width is not the observation length (sectors + 2).
+    InputWidth {
+        /// sectors + 2.
+        expected: usize,
+        /// `layer_sizes[0]`.
+        found: usize,
+    },
+    /// The output width is not 2 (v, omega).
+    OutputWidth {
+        /// The last layer size.
+        found: usize,
+    },
+    /// The observation configuration cannot be pooled.
+    Observation(ObsConfigError),
+    /// An action range with a non-finite bound or lo >= hi.
+    ActionRange {
+        /// 0 = v, 1 = omega.
+        index: usize,
+    },
+    /// `input_scale` is not 1.0 for f32, or not positive and finite for int8.
+    InputScale,
+}
+
+/// Why a weights file was rejected. Each defect has its own variant; none panics.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DecodeError {
+    /// The file ends before the framing says it should.
+    Truncated {
+        /// Bytes the framing requires.
+        needed: usize,
+        /// Bytes present.
+        available: usize,
+    },
+    /// The first four bytes are not `RIPW`: not a weights file.
+    BadMagic {
+        /// The bytes found.
+        found: [u8; 4],
+    },
+    /// A format version this decoder does not read.
+    UnsupportedVersion {
+        /// The version in the file.
+        found: u16,
+        /// The version this decoder reads.
+        supported: u16,
+    },
+    /// The CRC-32 trailer does not match the content: the file is corrupted.
+    ChecksumMismatch {
+        /// CRC stored in the file.
+        stored: u32,
+        /// CRC of the content.
+        computed: u32,
+    },
+    /// A part of the file is not valid postcard for its type (checksum correct, so the
+    /// writer was wrong, not the medium).
+    Malformed {
+        /// Where.
+        part: Part,
+        /// postcard's reason.
+        error: postcard::Error,
+    },
+    /// Bytes follow the last layer inside the body, or follow the CRC.
+    TrailingBytes {
+        /// How many.
+        count: usize,
+    },
+    /// The header is inconsistent.
+    Header(HeaderError),
+    /// A layer array has the wrong length for the header's sizes and numeric kind.
+    InconsistentSize {
+        /// Layer index (0 = first hidden layer).
+        layer: usize,
+        /// Which array.
+        field: LayerField,
+        /// Bytes the header implies.
+        expected: usize,
+        /// Bytes present.
+        found: usize,
+    },
+    /// An int8 layer has an impossible requantisation multiplier or shift, or a non-positive
+    /// scale.
+    InvalidQuantisation {
+        /// Layer index.
+        layer: usize,
+        /// Output channel (`usize::MAX` for the layer's output scale).
+        channel: usize,
+    },
+}
+
+impl From<HeaderError> for DecodeError {
+    fn from(e: HeaderError) -> Self {
+        DecodeError::Header(e)
+    }
+}
+
+/// Splits `n` bytes off the front of `bytes`, or reports how many the file needed.
+fn take(bytes: &[u8], n: usize, offset: usize, file_len: usize) -> Result<(&[u8], &[u8]), DecodeError> {
+    if bytes.len() < n {
+        return Err(DecodeError::Truncated { needed: offset.saturating_add(n), available: file_len });
+    }
+    Ok(bytes.split_at(n))
+}
+
+/// Maps a postcard error on a framing varint to `Truncated` when the bytes ran out.
+fn framing_error(part: Part, error: postcard::Error, needed: usize, file_len: usize) -> DecodeError {
+    if error == postcard::Error::DeserializeUnexpectedEnd {
+        DecodeError::Truncated { needed, available: file_len }
+    } else {
+        DecodeError::Malformed { part, error }
+    }
+}
+
+impl<'a> Model<'a> {
+    /// Decodes and validates a weights file without copying its arrays.
+    pub fn from_bytes(file: &'a [u8]) -> Result<Self, DecodeError> {
+        let file_len = file.len();
+        let (magic, rest) = take(file, MAGIC.len(), 0, file_len)?;
+        if magic != MAGIC {
+            let mut found = [0u8; 4];
+            found.copy_from_slice(magic);
+            return Err(DecodeError::BadMagic { found });
+        }
+        let (version, rest) = postcard::take_from_bytes::<u16>(rest)
+            .map_err(|e| framing_error(Part::Version, e, MAGIC.len() + 1, file_len))?;
+        if version != FORMAT_VERSION {
+            return Err(DecodeError::UnsupportedVersion { found: version, supported: FORMAT_VERSION });
+        }
+        let offset = file_len - rest.len();
+        let (body_len, rest) = postcard::take_from_bytes::<u32>(rest)
+            .map_err(|e| framing_error(Part::BodyLength, e, offset + 1, file_len))?;
+        let body_start = file_len - rest.len();
+        let (body, rest) = take(rest, body_len as usize, body_start, file_len)?;
+        let (stored, trailing) = take(rest, CRC_BYTES, body_start + body.len(), file_len)?;
+        if !trailing.is_empty() {
+            return Err(DecodeError::TrailingBytes { count: trailing.len() });
+        }
+        let mut crc_bytes = [0u8; CRC_BYTES];
+        crc_bytes.copy_from_slice(stored);
+        let stored = u32::from_le_bytes(crc_bytes);
+        let content_len = body_start + body.len();
+        let (content, _) = file
+            .split_at_checked(content_len)
+            .ok_or(DecodeError::Truncated { needed: content_len, available: file_len })?;
+        let computed = crc32(content);
+        if stored != computed {
+            return Err(DecodeError::ChecksumMismatch { stored, computed });
+        }
+        Self::from_body(body)
+    }
+
+    /// Parses and validates the postcard body (header and layers).
+    fn from_body(body: &'a [u8]) -> Result<Self, DecodeError> {
+        let (header, mut rest) = postcard::take_from_bytes::<Header<'a>>(body)
+            .map_err(|error| DecodeError::Malformed { part: Part::Header, error })?;
+        validate_header(&header)?;
+        let mut layers = [LayerRecord::EMPTY; MAX_LAYERS];
+        let widths = header.layer_sizes.windows(2);
+        for (index, (slot, pair)) in layers.iter_mut().zip(widths).enumerate() {
+            let (record, after) = postcard::take_from_bytes::<LayerRecord<'a>>(rest)
+                .map_err(|error| DecodeError::Malformed { part: Part::Layer(index), error })?;
+            if let [inputs, outputs] = *pair {
+                validate_layer(&record, index, usize::from(inputs), usize::from(outputs), header.numeric)?;
+            }
+            *slot = record;
+            rest = after;
+        }
+        if !rest.is_empty() {
+            return Err(DecodeError::TrailingBytes { count: rest.len() });
+        }
+        Ok(Model { header, layers })
+    }
+
+    /// The header.
+    pub fn header(&self) -> &Header<'a> {
+        &self.header
+    }
+
+    /// The weight layers, first hidden layer first.
+    pub fn layers(&self) -> &[LayerRecord<'a>] {
+        let count = self.header.layer_sizes.len().saturating_sub(1);
+        self.layers.get(..count).unwrap_or(&[])
+    }
+
+    /// Width of the widest layer (input included): the [`crate::Workspace`] capacity it needs.
+    pub fn max_width(&self) -> usize {
+        self.header.layer_sizes.iter().map(|&w| usize::from(w)).max().unwrap_or(0)
+    }
+
+    /// Multiply-accumulates per inference: the sum of inputs x outputs over the layers.
+    pub fn macs(&self) -> usize {
+        self.header.layer_sizes.windows(2).map(|p| p.iter().map(|&w| usize::from(w)).product::<usize>()).sum()
+    }
+}
+
+fn validate_header(header: &Header<'_>) -> Result<(), HeaderError> {
+    let sizes = &header.layer_sizes;
+    if sizes.len() < 2 {
+        return Err(HeaderError::TooFewLayers);
+    }
+    if let Some(index) = sizes.iter().position(|&w| w == 0) {
+        return Err(HeaderError::ZeroWidth { index });
+    }
+    header.observation.plan().map_err(HeaderError::Observation)?;
+    let input = sizes.first().map_or(0, |&w| usize::from(w));
+    if input != header.observation.observation_len() {
+        return Err(HeaderError::InputWidth { expected: header.observation.observation_len(), found: input });
+    }
+    let output = sizes.last().map_or(0, |&w| usize::from(w));
+    if output != ACTIONS {
+        return Err(HeaderError::OutputWidth { found: output });
+    }
+    for (index, range) in header.actions.iter().enumerate() {
+        if !(range.lo.is_finite() && range.hi.is_finite() && range.lo < range.hi) {
+            return Err(HeaderError::ActionRange { index });
+        }
+    }
+    let scale_ok = match header.numeric {
+        NumericKind::F32 => header.input_scale == 1.0,
+        NumericKind::Int8 => header.input_scale.is_finite() && header.input_scale > 0.0,
+    };
+    if !scale_ok {
+        return Err(HeaderError::InputScale);
+    }
+    Ok(())
+}
+
+fn check_len(layer: usize, field: LayerField, bytes: &[u8], expected: usize) -> Result<(), DecodeError> {
+    if bytes.len() == expected {
+        Ok(())
+    } else {
+        Err(DecodeError::InconsistentSize { layer, field, expected, found: bytes.len() })
+    }
+}
+
+fn validate_layer(
+    record: &LayerRecord<'_>,
+    layer: usize,
+    inputs: usize,
+    outputs: usize,
+    numeric: NumericKind,
+) -> Result<(), DecodeError> {
+    let weights = inputs * outputs;
+    match numeric {
+        NumericKind::F32 => {
+            check_len(layer, LayerField::Weights, record.weights, 4 * weights)?;
+            check_len(layer, LayerField::Bias, record.bias, 4 * outputs)?;
+            check_len(layer, LayerField::WeightScales, record.weight_scales, 0)?;
+            check_len(layer, LayerField::Requant, record.requant, 0)?;
+            if record.output_scale != 1.0 {
+                return Err(DecodeError::InvalidQuantisation { layer, channel: usize::MAX });
+            }
+        }
+        NumericKind::Int8 => {
+            check_len(layer, LayerField::Weights, record.weights, weights)?;
+            check_len(layer, LayerField::Bias, record.bias, 4 * outputs)?;
+            check_len(layer, LayerField::WeightScales, record.weight_scales, 4 * outputs)?;
+            check_len(layer, LayerField::Requant, record.requant, Requant::BYTES * outputs)?;
+            if !(record.output_scale.is_finite() && record.output_scale > 0.0) {
+                return Err(DecodeError::InvalidQuantisation { layer, channel: usize::MAX });
+            }
+            let (scales, _) = record.weight_scales.as_chunks::<4>();
+            let (requants, _) = record.requant.as_chunks::<{ Requant::BYTES }>();
+            for (channel, (scale, requant)) in scales.iter().zip(requants).enumerate() {
+                let scale = f32::from_le_bytes(*scale);
+                if !(scale.is_finite() && scale > 0.0) || Requant::from_bytes(requant).is_none() {
+                    return Err(DecodeError::InvalidQuantisation { layer, channel });
+                }
+            }
+        }
+    }
+    Ok(())
+}

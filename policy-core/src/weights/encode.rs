@@ -1,0 +1,88 @@
+//! Writing a weights file into a caller's buffer (no allocation).
+
+use super::{DecodeError, FORMAT_VERSION, Header, LayerRecord, MAGIC, Model};
+use crate::crc32::crc32;
+use postcard::ser_flavors::Size;
+
+/// Why [`encode`] wrote no file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum EncodeError {
+    /// The output buffer is shorter than [`encoded_len`].
+    BufferTooSmall {
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes available.
+        available: usize,
+    },
+    /// `layers.len()` is not `header.layer_sizes.len() - 1`.
+    LayerCount {
+        /// Layers the header describes.
+        expected: usize,
+        /// Layers given.
+        found: usize,
+    },
+    /// The body is larger than 4 GiB.
+    TooLarge,
+    /// postcard could not serialise a part.
+    Serialize(postcard::Error),
+    /// The written file does not decode: the header and layers are inconsistent. The decoder's
+    /// verdict is kept, so a trainer can never ship a file the robot rejects.
+    Invalid(DecodeError),
+}
+
+fn body_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<usize, EncodeError> {
+    let mut total =
+        postcard::serialize_with_flavor(header, Size::default()).map_err(EncodeError::Serialize)?;
+    for layer in layers {
+        total += postcard::serialize_with_flavor(layer, Size::default()).map_err(EncodeError::Serialize)?;
+    }
+    Ok(total)
+}
+
+/// Bytes [`encode`] writes for this header and these layers.
+pub fn encoded_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<usize, EncodeError> {
+    let body = body_len(header, layers)?;
+    let body32 = u32::try_from(body).map_err(|_| EncodeError::TooLarge)?;
+    let version =
+        postcard::serialize_with_flavor(&FORMAT_VERSION, Size::default()).map_err(EncodeError::Serialize)?;
+    let length = postcard::serialize_with_flavor(&body32, Size::default()).map_err(EncodeError::Serialize)?;
+    Ok(MAGIC.len() + version + length + body + 4)
+}
+
+/// Serialises `value` at the front of `out`, returning the rest of `out`.
+fn put<'o, T: serde::Serialize + ?Sized>(value: &T, out: &'o mut [u8]) -> Result<&'o mut [u8], EncodeError> {
+    let written = postcard::to_slice(value, out).map_err(EncodeError::Serialize)?.len();
+    Ok(out.split_at_mut(written).1)
+}
+
+/// Writes a weights file into `out` and returns its length; the file is decoded again before
+/// returning, so every file this function accepts is one [`Model::from_bytes`] accepts.
+pub fn encode(header: &Header<'_>, layers: &[LayerRecord<'_>], out: &mut [u8]) -> Result<usize, EncodeError> {
+    let expected = header.layer_sizes.len().saturating_sub(1);
+    if layers.len() != expected {
+        return Err(EncodeError::LayerCount { expected, found: layers.len() });
+    }
+    let needed = encoded_len(header, layers)?;
+    let available = out.len();
+    let Some(file) = out.get_mut(..needed) else {
+        return Err(EncodeError::BufferTooSmall { needed, available });
+    };
+    let body = body_len(header, layers)?;
+    let body32 = u32::try_from(body).map_err(|_| EncodeError::TooLarge)?;
+    let (magic, rest) = file.split_at_mut(MAGIC.len());
+    magic.copy_from_slice(&MAGIC);
+    let rest = put(&FORMAT_VERSION, rest)?;
+    let mut rest = put(&body32, rest)?;
+    rest = put(header, rest)?;
+    for layer in layers {
+        rest = put(layer, rest)?;
+    }
+    // `rest` is now exactly the 4-byte CRC slot: the sizes above came from the same serialiser.
+    let _ = rest;
+    let content_len = needed - 4;
+    let (content, trailer) = file.split_at_mut(content_len);
+    trailer.copy_from_slice(&crc32(content).to_le_bytes());
+    Model::from_bytes(file).map_err(EncodeError::Invalid)?;
+    Ok(needed)
+}

@@ -1,0 +1,144 @@
+//! The weights file: a postcard-encoded header and layers, framed with a magic number, a
+//! format version, a length and a CRC-32. `weights/FORMAT.md` documents every byte.
+//!
+//! ```text
+//! file  = magic "RIPW" (4 bytes) | version (varint u16) | body length (varint u32)
+//!         | body | CRC-32 of everything before it (4 bytes, little-endian)
+//! body  = Header | LayerRecord x (layer_sizes.len() - 1)        (postcard)
+//! ```
+//!
+//! Decoding ([`Model::from_bytes`]) is zero-copy: the weight arrays stay where they are (flash on
+//! the controller) and are read in place, little-endian, by the runtimes. The decoder checks,
+//! in this order, length, magic, version, framing, CRC, the postcard structure, then every size
+//! and quantisation parameter against the header, so that each defect has its own
+//! [`DecodeError`] and a model that decodes can be run without further checks.
+
+mod decode;
+mod encode;
+
+pub use decode::{DecodeError, HeaderError, LayerField, Model, Part};
+pub use encode::{EncodeError, encode, encoded_len};
+
+use crate::obs::ObsConfig;
+use serde::{Deserialize, Serialize};
+
+/// First four bytes of every weights file: "RIPW", Reinforced-Imitation Policy Weights.
+pub const MAGIC: [u8; 4] = *b"RIPW";
+
+/// The format version this crate reads and writes.
+pub const FORMAT_VERSION: u16 = 1;
+
+/// Most weight layers a model may have (the paper's network has 4: three hidden and the output).
+pub const MAX_LAYERS: usize = 8;
+
+/// Number of actions: (v, omega).
+pub const ACTIONS: usize = 2;
+
+/// Fractional bits of the int8 path's tanh input: pre-activations are requantised to Q3.12 in
+/// an `i16`, i.e. to [-8, 8) in steps of 1/4096, where tanh is within 2.3e-7 of +/-1.
+pub const TANH_INPUT_FRAC_BITS: u32 = 12;
+
+/// How the network's numbers are stored and computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NumericKind {
+    /// IEEE-754 binary32 weights and biases, computed in f32.
+    F32,
+    /// Symmetric per-output-channel int8 weights, int32 biases and accumulators.
+    Int8,
+}
+
+/// Activation of the hidden layers. The output layer is always tanh, de-normalised to the
+/// action ranges.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Activation {
+    /// Hyperbolic tangent (the paper's network).
+    Tanh,
+    /// max(0, x) (the V2R-style variant's 3x512 ReLU trunk).
+    Relu,
+}
+
+/// Physical range of one action: the output tanh t in [-1, 1] becomes `lo + (hi - lo)(t + 1)/2`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActionRange {
+    /// Value at t = -1.
+    pub lo: f32,
+    /// Value at t = +1.
+    pub hi: f32,
+}
+
+impl ActionRange {
+    /// `lo + (hi - lo)(t + 1)/2`.
+    pub fn denormalise(&self, t: f32) -> f32 {
+        self.lo + (self.hi - self.lo) * (t + 1.0) * 0.5
+    }
+}
+
+/// Where a model came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Provenance<'a> {
+    /// Model name, e.g. "c1000+CPO".
+    pub model: &'a str,
+    /// Recipe that produced it (the trainer's zoo name and options).
+    pub recipe: &'a str,
+    /// Training iterations (0 for an untrained network).
+    pub iterations: u32,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Git commit of the code that trained it ("unknown" outside a checkout).
+    pub git_commit: &'a str,
+}
+
+/// Everything about a model except its weights.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header<'a> {
+    /// f32 or int8.
+    pub numeric: NumericKind,
+    /// Width of every layer, input first: `[38, 1000, 300, 100, 2]` for the paper's network.
+    pub layer_sizes: heapless::Vec<u16, { MAX_LAYERS + 1 }>,
+    /// Activation of every hidden layer.
+    pub hidden_activation: Activation,
+    /// How scans and targets become the input.
+    pub observation: ObsConfig,
+    /// Ranges of v (m/s) and omega (rad/s), in that order.
+    pub actions: [ActionRange; ACTIONS],
+    /// int8: real value of one step of the quantised observation (1/127, so +/-1 is exact).
+    /// f32: 1.0.
+    pub input_scale: f32,
+    /// Where the model came from.
+    #[serde(borrow)]
+    pub provenance: Provenance<'a>,
+}
+
+/// One dense layer `y = act(W x + b)`, `W` stored row-major (`outputs` rows of `inputs`).
+///
+/// | field | f32 | int8 |
+/// | --- | --- | --- |
+/// | `weights` | outputs x inputs f32 LE | outputs x inputs i8 |
+/// | `bias` | outputs f32 LE | outputs i32 LE, scale input_scale x weight_scale |
+/// | `weight_scales` | empty | outputs f32 LE |
+/// | `requant` | empty | outputs x (i32 multiplier LE, i32 shift LE) |
+/// | `output_scale` | 1.0 | scale of the layer's quantised output |
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LayerRecord<'a> {
+    /// Weight matrix, row-major.
+    #[serde(borrow)]
+    pub weights: &'a [u8],
+    /// Biases.
+    #[serde(borrow)]
+    pub bias: &'a [u8],
+    /// int8: per-output-channel weight scales.
+    #[serde(borrow)]
+    pub weight_scales: &'a [u8],
+    /// int8: per-output-channel fixed-point requantisation (see [`crate::quant`]).
+    #[serde(borrow)]
+    pub requant: &'a [u8],
+    /// int8: scale of the quantised output (1/128 for tanh, 1/32768 for the output layer,
+    /// calibrated for ReLU). f32: 1.0.
+    pub output_scale: f32,
+}
+
+impl LayerRecord<'_> {
+    /// A layer with no data, used to fill unused slots of [`Model`].
+    pub const EMPTY: LayerRecord<'static> =
+        LayerRecord { weights: &[], bias: &[], weight_scales: &[], requant: &[], output_scale: 1.0 };
+}

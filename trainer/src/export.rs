@@ -1,0 +1,160 @@
+//! Export of host parameters to a `policy-core` weights file, f32 or int8.
+
+use crate::params::MlpParams;
+use heapless::Vec as FixedVec;
+use policy_core::obs::ObsConfig;
+use policy_core::quant::{Int8LayerBuffers, OutputQuant, quantize_layer};
+use policy_core::weights::{
+    ActionRange, Activation, EncodeError, Header, LayerRecord, MAX_LAYERS, NumericKind, Provenance, encode,
+    encoded_len,
+};
+use std::fmt;
+
+/// Scale of the quantised observation: values lie in [-1, 1], and 1/127 represents +/-1 exactly.
+pub const OBSERVATION_SCALE: f32 = 1.0 / 127.0;
+
+/// The RL policy's action ranges: v in [0, 1] m/s, omega in [-1, 1] rad/s (seed `options.py`
+/// l.36-41, `trans_vel_low/high`, `rot_vel_low/high`). The simulator and the base clamp to
+/// |v| <= 0.7 m/s.
+pub const SEED_RL_ACTIONS: [ActionRange; 2] =
+    [ActionRange { lo: 0.0, hi: 1.0 }, ActionRange { lo: -1.0, hi: 1.0 }];
+
+/// Everything about an export except the parameters.
+#[derive(Clone, Debug)]
+pub struct ExportSpec<'a> {
+    /// f32 or int8.
+    pub numeric: NumericKind,
+    /// Hidden activation.
+    pub hidden_activation: Activation,
+    /// Observation pipeline configuration.
+    pub observation: ObsConfig,
+    /// Action ranges (v, omega).
+    pub actions: [ActionRange; 2],
+    /// Where the model came from.
+    pub provenance: Provenance<'a>,
+}
+
+/// Why an export failed.
+#[derive(Debug)]
+pub enum ExportError {
+    /// More layers than a weights file holds, or a width over 65535.
+    Shape(String),
+    /// int8 quantisation failed.
+    Quantise { layer: usize, error: policy_core::quant::QuantError },
+    /// ReLU layers need calibrated output scales for int8, which this export was not given.
+    NeedsCalibration,
+    /// The encoder rejected the model.
+    Encode(EncodeError),
+}
+
+impl fmt::Display for ExportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ExportError::Shape(why) => write!(f, "cannot export this network: {why}"),
+            ExportError::Quantise { layer, error } => {
+                write!(f, "layer {layer} cannot be quantised: {error:?}")
+            }
+            ExportError::NeedsCalibration => {
+                write!(f, "int8 export of ReLU layers needs activation scales from calibration data")
+            }
+            ExportError::Encode(e) => write!(f, "the weights file would be invalid: {e:?}"),
+        }
+    }
+}
+
+impl std::error::Error for ExportError {}
+
+/// The byte arrays of one layer, owned until they are encoded.
+#[derive(Default)]
+struct LayerBytes {
+    weights: Vec<u8>,
+    bias: Vec<u8>,
+    weight_scales: Vec<u8>,
+    requant: Vec<u8>,
+    output_scale: f32,
+}
+
+fn f32_bytes(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn layer_bytes(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<LayerBytes>, ExportError> {
+    let last = params.layers.len().saturating_sub(1);
+    let mut input_scale = OBSERVATION_SCALE;
+    let mut out = Vec::with_capacity(params.layers.len());
+    for (index, layer) in params.layers.iter().enumerate() {
+        let bytes = match spec.numeric {
+            NumericKind::F32 => LayerBytes {
+                weights: f32_bytes(&layer.weights),
+                bias: f32_bytes(&layer.bias),
+                output_scale: 1.0,
+                ..LayerBytes::default()
+            },
+            NumericKind::Int8 => {
+                let quant = match (index == last, spec.hidden_activation) {
+                    (true, _) => OutputQuant::OutputTanh,
+                    (false, Activation::Tanh) => OutputQuant::HiddenTanh,
+                    (false, Activation::Relu) => return Err(ExportError::NeedsCalibration),
+                };
+                let outputs = layer.bias.len();
+                let mut b = LayerBytes {
+                    weights: vec![0; layer.weights.len()],
+                    bias: vec![0; 4 * outputs],
+                    weight_scales: vec![0; 4 * outputs],
+                    requant: vec![0; policy_core::quant::Requant::BYTES * outputs],
+                    output_scale: quant.output_scale(),
+                };
+                let buffers = Int8LayerBuffers {
+                    weights: &mut b.weights,
+                    bias: &mut b.bias,
+                    weight_scales: &mut b.weight_scales,
+                    requant: &mut b.requant,
+                };
+                quantize_layer(&layer.weights, &layer.bias, layer.inputs, input_scale, quant, buffers)
+                    .map_err(|error| ExportError::Quantise { layer: index, error })?;
+                input_scale = quant.output_scale();
+                b
+            }
+        };
+        out.push(bytes);
+    }
+    Ok(out)
+}
+
+/// Encodes `params` as a weights file.
+pub fn export(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<u8>, ExportError> {
+    if params.layers.len() > MAX_LAYERS {
+        return Err(ExportError::Shape(format!("{} layers, at most {MAX_LAYERS}", params.layers.len())));
+    }
+    let mut layer_sizes = FixedVec::new();
+    for size in params.sizes() {
+        let size = u16::try_from(size).map_err(|_| ExportError::Shape(format!("layer width {size}")))?;
+        layer_sizes.push(size).map_err(|_| ExportError::Shape("too many layers".into()))?;
+    }
+    let header = Header {
+        numeric: spec.numeric,
+        layer_sizes,
+        hidden_activation: spec.hidden_activation,
+        observation: spec.observation,
+        actions: spec.actions,
+        input_scale: match spec.numeric {
+            NumericKind::F32 => 1.0,
+            NumericKind::Int8 => OBSERVATION_SCALE,
+        },
+        provenance: spec.provenance,
+    };
+    let bytes = layer_bytes(params, spec)?;
+    let records: Vec<LayerRecord<'_>> = bytes
+        .iter()
+        .map(|b| LayerRecord {
+            weights: &b.weights,
+            bias: &b.bias,
+            weight_scales: &b.weight_scales,
+            requant: &b.requant,
+            output_scale: b.output_scale,
+        })
+        .collect();
+    let mut file = vec![0; encoded_len(&header, &records).map_err(ExportError::Encode)?];
+    encode(&header, &records, &mut file).map_err(ExportError::Encode)?;
+    Ok(file)
+}

@@ -1,0 +1,79 @@
+//! Host-side parameters of a dense network, row-major like the weights file.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The paper's policy: 38 inputs (36 sectors + target), 1000-300-100 tanh, 2 outputs
+/// (seed `scripts/algo/cpo.py` l.37-40, `train_cpo.py` l.69-72).
+pub const PAPER_LAYER_SIZES: [usize; 5] = [38, 1000, 300, 100, 2];
+
+/// One dense layer: `outputs` x `inputs` weights, row-major, and `outputs` biases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dense {
+    /// Input width.
+    pub inputs: usize,
+    /// Row-major weights.
+    pub weights: Vec<f32>,
+    /// Biases.
+    pub bias: Vec<f32>,
+}
+
+/// A multi-layer perceptron's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MlpParams {
+    /// Layers, first hidden layer first.
+    pub layers: Vec<Dense>,
+}
+
+impl MlpParams {
+    /// He initialisation, W ~ N(0, 2 / fan_in), b = 0, as the seed initialises RL from scratch
+    /// (`cpo.py` l.49-53). ChaCha8 keeps a seed's weights the same across platforms and
+    /// `rand` versions.
+    pub fn he_init(sizes: &[usize], seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let layers = sizes
+            .windows(2)
+            .map(|pair| {
+                let (inputs, outputs) = (pair[0], pair[1]);
+                let std = (2.0 / inputs as f64).sqrt();
+                let weights =
+                    (0..inputs * outputs).map(|_| (std * standard_normal(&mut rng)) as f32).collect();
+                Dense { inputs, weights, bias: vec![0.0; outputs] }
+            })
+            .collect();
+        MlpParams { layers }
+    }
+
+    /// Layer widths, input first.
+    pub fn sizes(&self) -> Vec<usize> {
+        let mut sizes: Vec<usize> = self.layers.iter().map(|l| l.inputs).take(1).collect();
+        sizes.extend(self.layers.iter().map(|l| l.bias.len()));
+        sizes
+    }
+}
+
+/// A standard normal sample by the Box-Muller transform (exact, two uniforms per sample).
+fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    // 1 - u lies in (0, 1], so the logarithm is finite.
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn he_init_has_the_right_shapes_and_variance() {
+        let params = MlpParams::he_init(&PAPER_LAYER_SIZES, 3);
+        assert_eq!(params.sizes(), PAPER_LAYER_SIZES);
+        let w = &params.layers[1].weights; // 1000 -> 300: 300,000 samples of N(0, 0.002)
+        let mean = w.iter().map(|&x| f64::from(x)).sum::<f64>() / w.len() as f64;
+        let var = w.iter().map(|&x| (f64::from(x) - mean).powi(2)).sum::<f64>() / w.len() as f64;
+        assert!(mean.abs() < 3.0 * (0.002f64 / 300_000.0).sqrt(), "mean {mean}");
+        assert!((var / 0.002 - 1.0).abs() < 0.01, "variance {var}");
+        assert_eq!(MlpParams::he_init(&PAPER_LAYER_SIZES, 3), params);
+        assert_ne!(MlpParams::he_init(&PAPER_LAYER_SIZES, 4), params);
+    }
+}

@@ -32,6 +32,9 @@ pub struct ExportSpec<'a> {
     pub actions: [ActionRange; 2],
     /// Where the model came from.
     pub provenance: Provenance<'a>,
+    /// Observations recorded in the simulator, from which the int8 export of ReLU layers takes
+    /// its activation scales (tanh layers need none: their range is [-1, 1]).
+    pub calibration: &'a [Vec<f32>],
 }
 
 /// Why an export failed.
@@ -41,8 +44,9 @@ pub enum ExportError {
     Shape(String),
     /// int8 quantisation failed.
     Quantise { layer: usize, error: policy_core::quant::QuantError },
-    /// ReLU layers need calibrated output scales for int8, which this export was not given.
-    NeedsCalibration,
+    /// ReLU layers need calibrated output scales for int8: no calibration observations, or
+    /// none activates the layer.
+    NeedsCalibration { layer: usize },
     /// The encoder rejected the model.
     Encode(EncodeError),
 }
@@ -54,8 +58,8 @@ impl fmt::Display for ExportError {
             ExportError::Quantise { layer, error } => {
                 write!(f, "layer {layer} cannot be quantised: {error:?}")
             }
-            ExportError::NeedsCalibration => {
-                write!(f, "int8 export of ReLU layers needs activation scales from calibration data")
+            ExportError::NeedsCalibration { layer } => {
+                write!(f, "int8 export of ReLU layer {layer} needs calibration observations that activate it")
             }
             ExportError::Encode(e) => write!(f, "the weights file would be invalid: {e:?}"),
         }
@@ -78,8 +82,34 @@ fn f32_bytes(values: &[f32]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
+/// Fraction of calibration activations that the int8 range of a ReLU layer must cover; the
+/// rest saturate at 127. Clipping the rare largest activations buys resolution for the rest
+/// (the usual percentile calibration of post-training quantisation).
+pub const RELU_CALIBRATION_PERCENTILE: f64 = 0.9999;
+
+/// Scale of every hidden ReLU layer: the `RELU_CALIBRATION_PERCENTILE` quantile of its
+/// positive activations over the calibration observations, / 127.
+fn relu_scales(params: &MlpParams, calibration: &[Vec<f32>]) -> Vec<f32> {
+    let hidden = params.layers.len().saturating_sub(1);
+    let mut seen: Vec<Vec<f64>> = vec![Vec::new(); hidden];
+    for observation in calibration {
+        for (values, layer) in seen.iter_mut().zip(params.forward_f64(observation, true)) {
+            values.extend(layer.into_iter().filter(|&a| a > 0.0));
+        }
+    }
+    seen.into_iter()
+        .map(|mut values| {
+            values.sort_by(f64::total_cmp);
+            let rank = ((values.len() as f64 - 1.0) * RELU_CALIBRATION_PERCENTILE).round() as usize;
+            (values.get(rank).copied().unwrap_or(0.0) / 127.0) as f32
+        })
+        .collect()
+}
+
 fn layer_bytes(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<LayerBytes>, ExportError> {
     let last = params.layers.len().saturating_sub(1);
+    let relu = spec.numeric == NumericKind::Int8 && spec.hidden_activation == Activation::Relu;
+    let scales = if relu { relu_scales(params, spec.calibration) } else { Vec::new() };
     let mut input_scale = OBSERVATION_SCALE;
     let mut out = Vec::with_capacity(params.layers.len());
     for (index, layer) in params.layers.iter().enumerate() {
@@ -94,7 +124,10 @@ fn layer_bytes(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<LayerByt
                 let quant = match (index == last, spec.hidden_activation) {
                     (true, _) => OutputQuant::OutputTanh,
                     (false, Activation::Tanh) => OutputQuant::HiddenTanh,
-                    (false, Activation::Relu) => return Err(ExportError::NeedsCalibration),
+                    (false, Activation::Relu) => match scales.get(index) {
+                        Some(&scale) if scale > 0.0 => OutputQuant::Relu { scale },
+                        _ => return Err(ExportError::NeedsCalibration { layer: index }),
+                    },
                 };
                 let outputs = layer.bias.len();
                 let mut b = LayerBytes {

@@ -78,6 +78,7 @@ fn run_export(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
             seed: args.seed,
             git_commit: &args.git_commit,
         },
+        calibration: &[],
     };
     let file = export(&params, &spec)?;
     let tmp = args.out.with_extension("tmp");

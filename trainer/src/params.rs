@@ -52,6 +52,31 @@ impl MlpParams {
     }
 }
 
+impl MlpParams {
+    /// Forward pass in f64: the activations of every layer, the output layer's tanh values last.
+    /// `relu` selects the hidden activation (tanh otherwise). A reference for the runtimes and
+    /// the source of int8 calibration statistics.
+    pub fn forward_f64(&self, input: &[f32], relu: bool) -> Vec<Vec<f64>> {
+        let mut x: Vec<f64> = input.iter().map(|&v| f64::from(v)).collect();
+        let mut activations = Vec::with_capacity(self.layers.len());
+        for (index, layer) in self.layers.iter().enumerate() {
+            let hidden = index + 1 < self.layers.len();
+            let y: Vec<f64> = layer
+                .weights
+                .chunks_exact(layer.inputs)
+                .zip(&layer.bias)
+                .map(|(row, &b)| {
+                    let z = f64::from(b) + row.iter().zip(&x).map(|(&w, &xi)| f64::from(w) * xi).sum::<f64>();
+                    if hidden && relu { z.max(0.0) } else { z.tanh() }
+                })
+                .collect();
+            activations.push(y.clone());
+            x = y;
+        }
+        activations
+    }
+}
+
 /// A standard normal sample by the Box-Muller transform (exact, two uniforms per sample).
 fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
     // 1 - u lies in (0, 1], so the logarithm is finite.

@@ -81,7 +81,7 @@ pub enum HeaderError {
 pub enum DecodeError {
     /// The file ends before the framing says it should.
     Truncated {
-        /// Bytes the framing requires.
+        /// Bytes the framing requires (at least this many when the file ends inside a varint).
         needed: usize,
         /// Bytes present.
         available: usize,
@@ -155,10 +155,11 @@ fn take(bytes: &[u8], n: usize, offset: usize, file_len: usize) -> Result<(&[u8]
     Ok(bytes.split_at(n))
 }
 
-/// Maps a postcard error on a framing varint to `Truncated` when the bytes ran out.
-fn framing_error(part: Part, error: postcard::Error, needed: usize, file_len: usize) -> DecodeError {
+/// Maps a postcard error on a framing varint to `Truncated` (at least one more byte needed)
+/// when the bytes ran out inside it.
+fn framing_error(part: Part, error: postcard::Error, file_len: usize) -> DecodeError {
     if error == postcard::Error::DeserializeUnexpectedEnd {
-        DecodeError::Truncated { needed, available: file_len }
+        DecodeError::Truncated { needed: file_len + 1, available: file_len }
     } else {
         DecodeError::Malformed { part, error }
     }
@@ -174,14 +175,13 @@ impl<'a> Model<'a> {
             found.copy_from_slice(magic);
             return Err(DecodeError::BadMagic { found });
         }
-        let (version, rest) = postcard::take_from_bytes::<u16>(rest)
-            .map_err(|e| framing_error(Part::Version, e, MAGIC.len() + 1, file_len))?;
+        let (version, rest) =
+            postcard::take_from_bytes::<u16>(rest).map_err(|e| framing_error(Part::Version, e, file_len))?;
         if version != FORMAT_VERSION {
             return Err(DecodeError::UnsupportedVersion { found: version, supported: FORMAT_VERSION });
         }
-        let offset = file_len - rest.len();
         let (body_len, rest) = postcard::take_from_bytes::<u32>(rest)
-            .map_err(|e| framing_error(Part::BodyLength, e, offset + 1, file_len))?;
+            .map_err(|e| framing_error(Part::BodyLength, e, file_len))?;
         let body_start = file_len - rest.len();
         let (body, rest) = take(rest, body_len as usize, body_start, file_len)?;
         let (stored, trailing) = take(rest, CRC_BYTES, body_start + body.len(), file_len)?;

@@ -62,7 +62,7 @@ pub fn answer(
     workspace: &mut DefaultWorkspace,
 ) -> Result<Value, String> {
     let (action, _report) =
-        policy.step(&request.scan, request.target, workspace).map_err(|e| format!("no action: {e:?}"))?;
+        policy.step(&request.scan, request.target, workspace).map_err(|e| format!("no action: {e}"))?;
     let len = policy.model().header().observation.observation_len();
     Ok(json!({ "v": action.v, "w": action.omega, "obs": workspace.observation(len) }))
 }

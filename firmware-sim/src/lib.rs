@@ -33,7 +33,7 @@ impl fmt::Display for WeightsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             WeightsError::Io(path, e) => write!(f, "cannot read weights file {path}: {e}"),
-            WeightsError::Decode(path, e) => write!(f, "{path} is not a valid weights file: {e:?}"),
+            WeightsError::Decode(path, e) => write!(f, "{path} is not a valid weights file: {e}"),
         }
     }
 }

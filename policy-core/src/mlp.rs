@@ -66,6 +66,21 @@ pub enum InferError {
     NonFiniteOutput,
 }
 
+impl core::fmt::Display for InferError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            InferError::WorkspaceTooSmall { needed, capacity } => {
+                write!(f, "the model needs a workspace of width {needed}, this one has {capacity}")
+            }
+            InferError::InputLength { expected, found } => {
+                write!(f, "input has {found} values, expected {expected}")
+            }
+            InferError::NonFiniteInput => write!(f, "input is not finite"),
+            InferError::NonFiniteOutput => write!(f, "network output is not finite"),
+        }
+    }
+}
+
 /// Checks the input against the model and the workspace.
 pub(crate) fn check_input<const WIDTH: usize>(model: &Model<'_>, input: &[f32]) -> Result<(), InferError> {
     if model.max_width() > WIDTH {

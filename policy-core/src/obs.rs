@@ -196,6 +196,32 @@ impl From<ObsConfigError> for ObsError {
     }
 }
 
+impl core::fmt::Display for ObsConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            ObsConfigError::FieldOfView => "the pooled field of view is not a centred whole number of beams",
+            ObsConfigError::SectorCount => "the sectors do not split the pooled beams evenly (or exceed 62)",
+            ObsConfigError::RangeMax => "range_max is not a positive finite number",
+            ObsConfigError::TargetCap => "target_cap is not a positive finite number",
+        })
+    }
+}
+
+impl core::fmt::Display for ObsError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ObsError::Config(e) => write!(f, "{e}"),
+            ObsError::ScanLength { expected, found } => {
+                write!(f, "scan has {found} beams, expected {expected}")
+            }
+            ObsError::OutputTooShort { needed, available } => {
+                write!(f, "observation buffer holds {available} values, {needed} needed")
+            }
+            ObsError::TargetNotFinite => write!(f, "target is not finite"),
+        }
+    }
+}
+
 /// A raw range after the bad-reading rules (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RangeClass {

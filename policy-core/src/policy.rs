@@ -36,6 +36,15 @@ impl From<InferError> for StepError {
     }
 }
 
+impl core::fmt::Display for StepError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            StepError::Observation(e) => write!(f, "observation: {e}"),
+            StepError::Inference(e) => write!(f, "inference: {e}"),
+        }
+    }
+}
+
 /// A navigation policy u = pi(y, g) ready to run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Policy<'a> {

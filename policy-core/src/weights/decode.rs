@@ -324,3 +324,49 @@ fn validate_layer(
     }
     Ok(())
 }
+
+impl core::fmt::Display for HeaderError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            HeaderError::TooFewLayers => write!(f, "fewer than two layer sizes"),
+            HeaderError::ZeroWidth { index } => write!(f, "layer size {index} is 0"),
+            HeaderError::InputWidth { expected, found } => {
+                write!(f, "input width {found}, but the observation has {expected} values")
+            }
+            HeaderError::OutputWidth { found } => write!(f, "output width {found}, expected 2 (v, omega)"),
+            HeaderError::Observation(e) => write!(f, "observation configuration: {e}"),
+            HeaderError::ActionRange { index } => {
+                write!(f, "action range {index} is not finite with lo < hi")
+            }
+            HeaderError::InputScale => write!(f, "input scale out of range for the numeric kind"),
+        }
+    }
+}
+
+impl core::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            DecodeError::Truncated { needed, available } => {
+                write!(f, "truncated: {available} bytes, the framing needs {needed}")
+            }
+            DecodeError::BadMagic { found } => {
+                write!(f, "not a weights file (magic {found:02X?}, expected \"RIPW\")")
+            }
+            DecodeError::UnsupportedVersion { found, supported } => {
+                write!(f, "format version {found}, this decoder reads version {supported}")
+            }
+            DecodeError::ChecksumMismatch { stored, computed } => {
+                write!(f, "corrupted: CRC-32 is {computed:08X}, the file says {stored:08X}")
+            }
+            DecodeError::Malformed { part, error } => write!(f, "malformed {part:?}: {error}"),
+            DecodeError::TrailingBytes { count } => write!(f, "{count} unexpected trailing bytes"),
+            DecodeError::Header(e) => write!(f, "invalid header: {e}"),
+            DecodeError::InconsistentSize { layer, field, expected, found } => {
+                write!(f, "layer {layer} {field:?} has {found} bytes, the header implies {expected}")
+            }
+            DecodeError::InvalidQuantisation { layer, channel } => {
+                write!(f, "layer {layer} channel {channel}: quantisation parameters out of range")
+            }
+        }
+    }
+}

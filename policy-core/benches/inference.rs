@@ -4,6 +4,9 @@
 //!
 //! `cargo bench -p policy-core --bench inference`
 
+// Test and benchmark code: a failed expectation should panic loudly.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use policy_core::mlp::DefaultWorkspace;
 use policy_core::obs::{ObsConfig, observe};

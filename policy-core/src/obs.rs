@@ -354,10 +354,10 @@ mod tests {
         scan[179] = 0.05;
         scan[900] = 0.05;
         let (out, _) = observe_paper(&scan, ahead());
-        for k in 0..36 {
+        for (k, &value) in out[..36].iter().enumerate() {
             let d = 0.25 * (k as f64 + 1.0);
             let expected = 1.0 - 2.0 * d.min(10.0) / 10.0;
-            assert!((f64::from(out[k]) - expected).abs() < 1e-6, "sector {k}: {} vs {expected}", out[k]);
+            assert!((f64::from(value) - expected).abs() < 1e-6, "sector {k}: {value} vs {expected}");
         }
     }
 

@@ -1,5 +1,8 @@
 //! Every way a weights file can be wrong gets its own error; nothing panics.
 
+// Test and benchmark code: a failed expectation should panic loudly.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+
 use policy_core::crc32::crc32;
 use policy_core::obs::ObsConfig;
 use policy_core::quant::Requant;

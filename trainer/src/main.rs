@@ -2,11 +2,11 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use policy_core::obs::ObsConfig;
-use policy_core::weights::{Activation, NumericKind, Provenance};
+use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
-use trainer::params::{MlpParams, PAPER_LAYER_SIZES};
+use trainer::params::MlpParams;
 
 /// Train map-less navigation policies (Reinforced Imitation, Pfeiffer et al. 2018) and export
 /// them as policy-core weights files.
@@ -19,7 +19,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Write a weights file for the paper's 38-1000-300-100-2 tanh network.
+    /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(ExportArgs),
 }
 
@@ -29,6 +29,14 @@ enum Numeric {
     F32,
     /// Per-channel symmetric int8 weights, int32 biases.
     Int8,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Observation {
+    /// 36 sectors of 5 deg over the frontal 180 deg (the paper).
+    Paper,
+    /// 10 sectors of 18 deg (the V2R-style variant of the seed's `tai` architecture).
+    V2r,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -42,6 +50,12 @@ struct ExportArgs {
     /// Where the parameters come from.
     #[arg(long, value_enum)]
     init: Init,
+    /// Hidden layer widths, comma-separated (the paper's network: 1000,300,100).
+    #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
+    hidden: Vec<usize>,
+    /// Observation pipeline: paper (36 sectors + target = 38 inputs) or v2r (10 sectors + target).
+    #[arg(long, value_enum, default_value = "paper")]
+    observation: Observation,
     /// Seed of the initialisation.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -51,32 +65,58 @@ struct ExportArgs {
     /// Model name stored in the file's provenance.
     #[arg(long, default_value = "example-random")]
     name: String,
-    /// Git commit stored in the file's provenance.
-    #[arg(long, default_value = "unknown")]
-    git_commit: String,
+    /// Git commit stored in the file's provenance [default: `git rev-parse HEAD` of the current
+    /// directory, or "unknown"].
+    #[arg(long)]
+    git_commit: Option<String>,
     /// Output file.
     #[arg(long)]
     out: PathBuf,
 }
 
+/// The checkout's commit, with "-dirty" when the work tree has changes; "unknown" outside git.
+fn current_commit() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match (git(&["rev-parse", "HEAD"]), git(&["status", "--porcelain", "--untracked-files=no"])) {
+        (Some(head), Some(status)) if status.is_empty() => head,
+        (Some(head), Some(_)) => format!("{head}-dirty"),
+        _ => "unknown".to_string(),
+    }
+}
+
 fn run_export(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
     let Init::He = args.init;
-    let params = MlpParams::he_init(&PAPER_LAYER_SIZES, args.seed);
-    let recipe = format!("he-init seed={}", args.seed);
+    let observation = match args.observation {
+        Observation::Paper => ObsConfig::PAPER,
+        Observation::V2r => ObsConfig::V2R,
+    };
+    let mut sizes = vec![observation.observation_len()];
+    sizes.extend(&args.hidden);
+    sizes.push(ACTIONS);
+    let params = MlpParams::he_init(&sizes, args.seed);
+    let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
+    let recipe = format!("he-init seed={} sizes={sizes:?}", args.seed);
     let spec = ExportSpec {
         numeric: match args.numeric {
             Numeric::F32 => NumericKind::F32,
             Numeric::Int8 => NumericKind::Int8,
         },
         hidden_activation: Activation::Tanh,
-        observation: ObsConfig::PAPER,
+        observation,
         actions: SEED_RL_ACTIONS,
         provenance: Provenance {
             model: &args.name,
             recipe: &recipe,
             iterations: 0,
             seed: args.seed,
-            git_commit: &args.git_commit,
+            git_commit: &git_commit,
         },
         calibration: &[],
     };

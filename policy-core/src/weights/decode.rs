@@ -149,17 +149,16 @@ impl From<HeaderError> for DecodeError {
 
 /// Splits `n` bytes off the front of `bytes`, or reports how many the file needed.
 fn take(bytes: &[u8], n: usize, offset: usize, file_len: usize) -> Result<(&[u8], &[u8]), DecodeError> {
-    if bytes.len() < n {
-        return Err(DecodeError::Truncated { needed: offset.saturating_add(n), available: file_len });
-    }
-    Ok(bytes.split_at(n))
+    bytes
+        .split_at_checked(n)
+        .ok_or(DecodeError::Truncated { needed: offset.saturating_add(n), available: file_len })
 }
 
 /// Maps a postcard error on a framing varint to `Truncated` (at least one more byte needed)
 /// when the bytes ran out inside it.
 fn framing_error(part: Part, error: postcard::Error, file_len: usize) -> DecodeError {
     if error == postcard::Error::DeserializeUnexpectedEnd {
-        DecodeError::Truncated { needed: file_len + 1, available: file_len }
+        DecodeError::Truncated { needed: file_len.saturating_add(1), available: file_len }
     } else {
         DecodeError::Malformed { part, error }
     }
@@ -242,7 +241,11 @@ impl<'a> Model<'a> {
 
     /// Multiply-accumulates per inference: the sum of inputs x outputs over the layers.
     pub fn macs(&self) -> usize {
-        self.header.layer_sizes.windows(2).map(|p| p.iter().map(|&w| usize::from(w)).product::<usize>()).sum()
+        self.header
+            .layer_sizes
+            .windows(2)
+            .map(|p| p.iter().fold(1usize, |n, &w| n.saturating_mul(usize::from(w))))
+            .fold(0, usize::saturating_add)
     }
 }
 
@@ -293,11 +296,13 @@ fn validate_layer(
     outputs: usize,
     numeric: NumericKind,
 ) -> Result<(), DecodeError> {
-    let weights = inputs * outputs;
+    // Saturating: on a 32-bit controller 65535 x 65535 x 4 would overflow usize.
+    let weights = inputs.saturating_mul(outputs);
+    let bytes = |per: usize, n: usize| per.saturating_mul(n);
     match numeric {
         NumericKind::F32 => {
-            check_len(layer, LayerField::Weights, record.weights, 4 * weights)?;
-            check_len(layer, LayerField::Bias, record.bias, 4 * outputs)?;
+            check_len(layer, LayerField::Weights, record.weights, bytes(4, weights))?;
+            check_len(layer, LayerField::Bias, record.bias, bytes(4, outputs))?;
             check_len(layer, LayerField::WeightScales, record.weight_scales, 0)?;
             check_len(layer, LayerField::Requant, record.requant, 0)?;
             if record.output_scale != 1.0 {
@@ -306,9 +311,9 @@ fn validate_layer(
         }
         NumericKind::Int8 => {
             check_len(layer, LayerField::Weights, record.weights, weights)?;
-            check_len(layer, LayerField::Bias, record.bias, 4 * outputs)?;
-            check_len(layer, LayerField::WeightScales, record.weight_scales, 4 * outputs)?;
-            check_len(layer, LayerField::Requant, record.requant, Requant::BYTES * outputs)?;
+            check_len(layer, LayerField::Bias, record.bias, bytes(4, outputs))?;
+            check_len(layer, LayerField::WeightScales, record.weight_scales, bytes(4, outputs))?;
+            check_len(layer, LayerField::Requant, record.requant, bytes(Requant::BYTES, outputs))?;
             if !(record.output_scale.is_finite() && record.output_scale > 0.0) {
                 return Err(DecodeError::InvalidQuantisation { layer, channel: usize::MAX });
             }

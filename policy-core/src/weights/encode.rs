@@ -53,7 +53,10 @@ pub fn encoded_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<us
 /// Serialises `value` at the front of `out`, returning the rest of `out`.
 fn put<'o, T: serde::Serialize + ?Sized>(value: &T, out: &'o mut [u8]) -> Result<&'o mut [u8], EncodeError> {
     let written = postcard::to_slice(value, out).map_err(EncodeError::Serialize)?.len();
-    Ok(out.split_at_mut(written).1)
+    let (_, rest) = out
+        .split_at_mut_checked(written)
+        .ok_or(EncodeError::Serialize(postcard::Error::SerializeBufferFull))?;
+    Ok(rest)
 }
 
 /// Writes a weights file into `out` and returns its length; the file is decoded again before
@@ -80,8 +83,9 @@ pub fn encode(header: &Header<'_>, layers: &[LayerRecord<'_>], out: &mut [u8]) -
     }
     // `rest` is now exactly the 4-byte CRC slot: the sizes above came from the same serialiser.
     let _ = rest;
-    let content_len = needed - 4;
-    let (content, trailer) = file.split_at_mut(content_len);
+    let (content, trailer) = file
+        .split_at_mut_checked(needed.saturating_sub(4))
+        .ok_or(EncodeError::BufferTooSmall { needed, available })?;
     trailer.copy_from_slice(&crc32(content).to_le_bytes());
     Model::from_bytes(file).map_err(EncodeError::Invalid)?;
     Ok(needed)

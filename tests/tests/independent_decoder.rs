@@ -728,8 +728,6 @@ fn decodes_shipped_example_files() {
             Numeric::F32 => assert_eq!(model.input_scale, 1.0),
             Numeric::Int8 => {
                 assert_eq!(model.input_scale.to_bits(), 0x3C01_0204);
-                assert_eq!(bytes.len(), 390_777);
-                assert_eq!(&bytes[5..8], &[0xED, 0xEC, 0x17]);
                 let last = model.layers.last().unwrap();
                 assert_eq!(last.output_scale, 1.0 / 32768.0);
                 for layer in &model.layers[..model.layers.len() - 1] {

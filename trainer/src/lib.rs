@@ -1,5 +1,12 @@
-//! `trainer`: the host side of the toolchain. For now: host-side network parameters and the
-//! export of weights files through `policy-core`'s encoder and quantiser.
+//! `trainer`: the host side of the toolchain.
+//!
+//! - [`sim`]: the 2D world simulator (grids, laser, differential drive, episodes, rewards),
+//!   free of learning code so that the SIL harness can reuse it;
+//! - [`maps`]: map_server files, built-in maps, procedural families, rendering;
+//! - [`params`], [`export`]: host-side network parameters and their export to weights files
+//!   through `policy-core`'s encoder and quantiser.
 
 pub mod export;
+pub mod maps;
 pub mod params;
+pub mod sim;

@@ -19,6 +19,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Built-in maps, map_server files and procedural map families.
+    #[command(subcommand)]
+    Maps(trainer::maps::cli::MapsCommand),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(ExportArgs),
 }
@@ -132,6 +135,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Export(args) => run_export(args),
+        Command::Maps(command) => trainer::maps::cli::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

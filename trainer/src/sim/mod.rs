@@ -3,6 +3,13 @@
 //!
 //! Free of learning code: the SIL harness in `firmware-sim` reuses it as the robot's world.
 
+pub mod distance;
+pub mod env;
 pub mod grid;
+pub mod navigation;
+pub mod raycast;
+pub mod robot;
+pub mod world;
 
 pub use grid::{Cell, Grid};
+pub use raycast::{LaserSpec, RayCaster};

@@ -1,0 +1,262 @@
+//! Ray casting on the occupancy grid: distance-field-accelerated exact grid traversal.
+//!
+//! Method ("sphere tracing" on the grid, finished by exact cell traversal):
+//! - From a point in cell c, every blocked cell is at least `D(c) - sqrt(2)·res` away, where
+//!   D(c) is the distance between cell centres from [`DistanceField`] (the point may sit in a
+//!   corner of c, and the nearest point of the blocked cell may sit in a corner of it). The ray
+//!   can jump that far without entering a blocked cell.
+//! - When the safe jump is shorter than one cell, the ray advances to the exit of its current
+//!   cell instead (Amanatides & Woo 1987), testing each cell it enters.
+//!
+//! The range returned is therefore the distance at which the ray enters the first blocked cell
+//! (to ~1e-9 m), and no beam ever passes through a blocked cell. In open space the cost grows
+//! with the logarithm of the free distance rather than linearly, as in range_libc's ray
+//! marching, but without its approximation. The other methods, and why this one was chosen
+//! over them, are in the README: plain Bresenham/DDA costs one step per cell (200 steps for a
+//! 10 m beam at 0.05 m), and range_libc's CDDT or giant lookup tables need memory per map and
+//! angle and lose exactness.
+
+use super::distance::DistanceField;
+use super::grid::Grid;
+
+/// Extra distance added after reaching a cell boundary, so that the next lookup falls in the
+/// next cell.
+const BOUNDARY_NUDGE: f64 = 1e-9;
+
+/// A grid prepared for ray casting.
+#[derive(Clone, Debug)]
+pub struct RayCaster {
+    grid: Grid,
+    field: DistanceField,
+    /// `D(c) - sqrt(2)·res`, the safe jump from anywhere in cell c, metres.
+    jump: Vec<f32>,
+}
+
+impl RayCaster {
+    /// Prepares `grid` (computes its distance field).
+    pub fn new(grid: Grid) -> Self {
+        let field = DistanceField::new(&grid);
+        let margin = std::f64::consts::SQRT_2 * grid.resolution();
+        let (w, h) = (grid.width(), grid.height());
+        let mut jump = vec![0.0f32; w * h];
+        for j in 0..h {
+            for i in 0..w {
+                jump[j * w + i] = (f64::from(field.at(i as i64, j as i64)) - margin) as f32;
+            }
+        }
+        RayCaster { grid, field, jump }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The distance field of the grid.
+    pub fn field(&self) -> &DistanceField {
+        &self.field
+    }
+
+    /// Distance from `origin` (map frame, metres) along heading `angle` (radians) to the first
+    /// blocked cell, or `max_range` if there is none within it. A ray starting inside a blocked
+    /// cell returns 0.
+    #[inline]
+    pub fn cast(&self, origin: [f64; 2], angle: f64, max_range: f64) -> f64 {
+        let (dy, dx) = angle.sin_cos();
+        let res = self.grid.resolution();
+        let [ox, oy] = self.grid.origin();
+        // Work in cell units relative to the grid origin: cell (i, j) spans [i, i+1) x [j, j+1).
+        let (mut x, mut y) = ((origin[0] - ox) / res, (origin[1] - oy) / res);
+        let limit = max_range / res;
+        let width = self.grid.width() as i64;
+        let height = self.grid.height() as i64;
+        let blocked = self.grid.blocked_cells();
+        // Distances to the next x / y boundary per unit of travel.
+        let inv_dx = if dx != 0.0 { 1.0 / dx } else { f64::INFINITY };
+        let inv_dy = if dy != 0.0 { 1.0 / dy } else { f64::INFINITY };
+        let mut t = 0.0f64;
+        loop {
+            let (i, j) = (x.floor() as i64, y.floor() as i64);
+            if i < 0 || j < 0 || i >= width || j >= height {
+                return (t * res).min(max_range);
+            }
+            let index = j as usize * self.grid.width() + i as usize;
+            if blocked[index] {
+                return (t * res).min(max_range);
+            }
+            let jump = f64::from(self.jump[index]) / res;
+            let step = if jump >= 1.0 {
+                jump
+            } else {
+                // Exit of the current cell along the ray.
+                let tx = if dx > 0.0 { (i as f64 + 1.0 - x) * inv_dx } else { (i as f64 - x) * inv_dx };
+                let ty = if dy > 0.0 { (j as f64 + 1.0 - y) * inv_dy } else { (j as f64 - y) * inv_dy };
+                tx.abs().min(ty.abs()) + BOUNDARY_NUDGE
+            };
+            t += step;
+            if t >= limit {
+                return max_range;
+            }
+            x += step * dx;
+            y += step * dy;
+        }
+    }
+}
+
+/// The Hokuyo UTM-30LX as mounted on the seed's TurtleBot (seed `maps/stage/turtlebot/hokuyo.inc`,
+/// world file `pose [0.13 0 0 0]`) and as the issue specifies it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaserSpec {
+    /// Number of beams (1080).
+    pub beams: usize,
+    /// Angle of beam 0 relative to the robot heading, radians (-135 deg).
+    pub angle_min: f64,
+    /// Angle between beams, radians (0.25 deg).
+    pub angle_increment: f64,
+    /// Mounting offset ahead of the robot centre, metres (0.13).
+    pub forward_offset: f64,
+    /// Range reported for a beam that hits nothing, metres (30, the UTM-30LX's rated range).
+    pub max_range: f64,
+}
+
+impl LaserSpec {
+    /// The UTM-30LX in ROS order: 1080 beams, -135 deg to +134.75 deg, 0.13 m ahead, 30 m.
+    pub const UTM30LX: LaserSpec = LaserSpec {
+        beams: 1080,
+        angle_min: -135.0 * std::f64::consts::PI / 180.0,
+        angle_increment: 0.25 * std::f64::consts::PI / 180.0,
+        forward_offset: 0.13,
+        max_range: 30.0,
+    };
+
+    /// Map-frame position of the laser for a robot centre pose (x, y, heading).
+    pub fn origin(&self, pose: [f64; 3]) -> [f64; 2] {
+        let [x, y, heading] = pose;
+        [x + self.forward_offset * heading.cos(), y + self.forward_offset * heading.sin()]
+    }
+
+    /// Writes the scan of a robot at `pose` into `ranges` (length `beams`).
+    pub fn scan(&self, caster: &RayCaster, pose: [f64; 3], ranges: &mut [f32]) {
+        let origin = self.origin(pose);
+        let start = pose[2] + self.angle_min;
+        for (k, r) in ranges.iter_mut().enumerate().take(self.beams) {
+            *r = caster.cast(origin, start + self.angle_increment * k as f64, self.max_range) as f32;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::grid::Cell;
+
+    /// A 10 m x 8 m room at 0.05 m with a one-cell wall all around, origin (-1, -2).
+    fn room() -> Grid {
+        let (w, h) = (200, 160);
+        let mut grid = Grid::free(w, h, 0.05, [-1.0, -2.0]);
+        for i in 0..w {
+            grid.set(i, 0, Cell::Occupied);
+            grid.set(i, h - 1, Cell::Occupied);
+        }
+        for j in 0..h {
+            grid.set(0, j, Cell::Occupied);
+            grid.set(w - 1, j, Cell::Occupied);
+        }
+        grid
+    }
+
+    #[test]
+    fn axis_and_diagonal_rays_hit_the_wall_faces() {
+        let caster = RayCaster::new(room());
+        // Free interior: x in [-0.95, 8.95), y in [-1.95, 5.95).
+        let p = [2.0, 1.0];
+        let cases = [(0.0, 6.95), (90.0, 4.95), (180.0, 2.95), (270.0, 2.95)];
+        for (deg, expected) in cases {
+            let r = caster.cast(p, f64::to_radians(deg), 30.0);
+            assert!((r - expected).abs() < 1e-6, "{deg} deg: {r}");
+        }
+        // 45 deg: reaches y = 5.95 at x = 6.95 < 8.95, so the distance is 4.95 * sqrt 2.
+        let r = caster.cast(p, f64::to_radians(45.0), 30.0);
+        assert!((r - 4.95 * std::f64::consts::SQRT_2).abs() < 1e-6, "{r}");
+        // An arbitrary angle against the analytic intersection with x = 8.95.
+        let a: f64 = 0.3;
+        let expected = (8.95 - 2.0) / a.cos();
+        assert!((caster.cast(p, a, 30.0) - expected).abs() < 1e-6);
+        assert_eq!(caster.cast(p, 0.0, 5.0), 5.0, "max range caps");
+        assert_eq!(caster.cast([-0.99, 1.0], 0.0, 30.0), 0.0, "inside a wall");
+    }
+
+    #[test]
+    fn pillar_is_seen_at_its_face() {
+        let mut grid = room();
+        for i in 100..104 {
+            for j in 60..64 {
+                grid.set(i, j, Cell::Occupied); // x in [4, 4.2), y in [1, 1.2)
+            }
+        }
+        let caster = RayCaster::new(grid);
+        let r = caster.cast([2.0, 1.1], 0.0, 30.0);
+        assert!((r - 2.0).abs() < 1e-6, "{r}");
+    }
+
+    /// Reference: march in steps of res/200 and report the first sample in a blocked cell.
+    fn marched(grid: &Grid, origin: [f64; 2], angle: f64, max_range: f64) -> f64 {
+        let step = grid.resolution() / 200.0;
+        let mut t = 0.0;
+        while t < max_range {
+            let (i, j) = grid.cell_of(origin[0] + t * angle.cos(), origin[1] + t * angle.sin());
+            if grid.is_blocked(i, j) {
+                return t;
+            }
+            t += step;
+        }
+        max_range
+    }
+
+    #[test]
+    fn agrees_with_fine_marching_on_a_cluttered_grid_and_never_passes_a_blocked_cell() {
+        let mut grid = room();
+        let mut state = 99u64;
+        for _ in 0..400 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let (i, j) = ((state >> 33) as usize % 200, (state >> 13) as usize % 160);
+            grid.set(i, j, Cell::Occupied);
+        }
+        let caster = RayCaster::new(grid.clone());
+        let res = grid.resolution();
+        let (mut within, mut total) = (0, 0);
+        for k in 0..3000 {
+            let origin = [-0.5 + (k % 37) as f64 * 0.24, -1.5 + (k % 29) as f64 * 0.25];
+            if grid.is_blocked(grid.cell_of(origin[0], origin[1]).0, grid.cell_of(origin[0], origin[1]).1) {
+                continue;
+            }
+            let angle = k as f64 * 0.7137;
+            let r = caster.cast(origin, angle, 30.0);
+            let reference = marched(&grid, origin, angle, 30.0);
+            total += 1;
+            if (r - reference).abs() <= res {
+                within += 1;
+            }
+            // Every point strictly before the hit lies in a free cell.
+            let mut t = 0.0;
+            while t < r - 1e-6 {
+                let (i, j) = grid.cell_of(origin[0] + t * angle.cos(), origin[1] + t * angle.sin());
+                assert!(!grid.is_blocked(i, j), "beam {k} passes a blocked cell at {t} < {r}");
+                t += res / 50.0;
+            }
+        }
+        assert!(within as f64 >= 0.995 * total as f64, "{within} of {total} within one cell");
+    }
+
+    #[test]
+    fn utm30lx_scan_in_ros_order() {
+        let caster = RayCaster::new(room());
+        let laser = LaserSpec::UTM30LX;
+        let mut ranges = vec![0.0f32; 1080];
+        // Robot centre 0.13 m behind (2, 1), heading +x: the laser sits at (2, 1).
+        laser.scan(&caster, [1.87, 1.0, 0.0], &mut ranges);
+        assert!((ranges[540] - 6.95).abs() < 1e-5, "ahead");
+        assert!((ranges[180] - 2.95).abs() < 1e-5, "right (-90 deg)");
+        assert!((ranges[900] - 4.95).abs() < 1e-5, "left (+90 deg)");
+    }
+}

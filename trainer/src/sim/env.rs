@@ -244,6 +244,11 @@ impl Env {
         &self.scan
     }
 
+    /// The scan cast by the last [`Env::scan`] or [`Env::observe`].
+    pub fn last_scan(&self) -> &[f32] {
+        &self.scan
+    }
+
     /// Writes the policy's observation of the current state into `out` (through
     /// `policy_core::obs::observe`, the firmware's own pipeline).
     pub fn observe(&mut self, out: &mut [f32]) -> Result<ObsReport, ObsError> {

@@ -91,6 +91,11 @@ impl Grid {
         self.blocked[j as usize * self.width + i as usize]
     }
 
+    /// Row-major cells (row 0 at the bottom).
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
+    }
+
     /// Row-major blocked flags (row 0 at the bottom).
     pub fn blocked_cells(&self) -> &[bool] {
         &self.blocked

@@ -3,6 +3,7 @@
 //!
 //! Free of learning code: the SIL harness in `firmware-sim` reuses it as the robot's world.
 
+pub mod batch;
 pub mod distance;
 pub mod env;
 pub mod grid;

@@ -122,42 +122,58 @@ impl PartialOrd for Entry {
     }
 }
 
-impl DistanceToTarget {
-    /// Dijkstra from the cell containing `target`. If that cell is blocked the field is
-    /// infinite everywhere (the seed's behaviour: no shaping).
-    pub fn new(mask: &CoarseMask, target: [f64; 2]) -> Self {
-        let (w, h) = mask.size();
-        let mut distance = vec![f64::INFINITY; w * h];
-        let mut heap = BinaryHeap::new();
-        if let Some((ti, tj)) = mask.cell_of(target[0], target[1])
-            && !mask.is_blocked(ti, tj)
-        {
-            distance[tj * w + ti] = 0.0;
-            heap.push(Entry(0.0, tj * w + ti));
+/// 8-connected Dijkstra from `source` on a `width` x `height` grid with cells of side
+/// `resolution`: `weight[c]` multiplies the cost of moving through cell c (`None` = blocked).
+/// A move between two cells costs its length times the mean of their weights. Returns the
+/// cost-to-source of every cell (`f64::INFINITY` where unreachable).
+pub fn dijkstra_8(
+    width: usize,
+    height: usize,
+    resolution: f64,
+    weight: impl Fn(usize) -> Option<f64>,
+    source: (usize, usize),
+) -> Vec<f64> {
+    let mut distance = vec![f64::INFINITY; width * height];
+    let mut heap = BinaryHeap::new();
+    if source.0 < width && source.1 < height {
+        let start = source.1 * width + source.0;
+        if weight(start).is_some() {
+            distance[start] = 0.0;
+            heap.push(Entry(0.0, start));
         }
-        let straight = mask.resolution();
-        let diagonal = mask.resolution() * std::f64::consts::SQRT_2;
-        while let Some(Entry(d, index)) = heap.pop() {
-            if d > distance[index] {
+    }
+    let diagonal = resolution * std::f64::consts::SQRT_2;
+    while let Some(Entry(d, index)) = heap.pop() {
+        if d > distance[index] {
+            continue;
+        }
+        let Some(here) = weight(index) else { continue };
+        let (i, j) = ((index % width) as i64, (index / width) as i64);
+        for (di, dj) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            let (ni, nj) = (i + di, j + dj);
+            if ni < 0 || nj < 0 || ni >= width as i64 || nj >= height as i64 {
                 continue;
             }
-            let (i, j) = ((index % w) as i64, (index / w) as i64);
-            for (di, dj) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
-                let (ni, nj) = (i + di, j + dj);
-                if ni < 0 || nj < 0 || ni >= w as i64 || nj >= h as i64 {
-                    continue;
-                }
-                let next = nj as usize * w + ni as usize;
-                if mask.blocked[next] {
-                    continue;
-                }
-                let nd = d + if di != 0 && dj != 0 { diagonal } else { straight };
-                if nd < distance[next] {
-                    distance[next] = nd;
-                    heap.push(Entry(nd, next));
-                }
+            let next = nj as usize * width + ni as usize;
+            let Some(there) = weight(next) else { continue };
+            let length = if di != 0 && dj != 0 { diagonal } else { resolution };
+            let nd = d + length * 0.5 * (here + there);
+            if nd < distance[next] {
+                distance[next] = nd;
+                heap.push(Entry(nd, next));
             }
         }
+    }
+    distance
+}
+
+impl DistanceToTarget {
+    /// Dijkstra from the cell containing `target`. If that cell is blocked or outside the
+    /// mask the field is infinite everywhere (the seed's behaviour: no shaping).
+    pub fn new(mask: &CoarseMask, target: [f64; 2]) -> Self {
+        let (w, h) = mask.size();
+        let source = mask.cell_of(target[0], target[1]).unwrap_or((usize::MAX, usize::MAX));
+        let distance = dijkstra_8(w, h, mask.resolution(), |c| (!mask.blocked[c]).then_some(1.0), source);
         DistanceToTarget { mask_width: w, distance }
     }
 

@@ -6,6 +6,10 @@
 //! - [`params`], [`export`]: host-side network parameters and their export to weights files
 //!   through `policy-core`'s encoder and quantiser.
 
+pub mod bench;
+pub mod cli;
+pub mod demos;
+pub mod expert;
 pub mod export;
 pub mod maps;
 pub mod params;

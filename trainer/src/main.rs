@@ -1,15 +1,11 @@
-//! `trainer`: command-line front end.
+//! `trainer`: command-line front end. Each subcommand lives in `trainer::cli`.
 
-use clap::{Parser, Subcommand, ValueEnum};
-use policy_core::obs::ObsConfig;
-use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
-use std::path::PathBuf;
+use clap::{Parser, Subcommand};
 use std::process::ExitCode;
-use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
-use trainer::params::MlpParams;
+use trainer::cli;
 
-/// Train map-less navigation policies (Reinforced Imitation, Pfeiffer et al. 2018) and export
-/// them as policy-core weights files.
+/// Train map-less navigation policies (Reinforced Imitation, Pfeiffer et al. 2018): the 2D
+/// simulator, the expert and its demonstrations, and export to policy-core weights files.
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
@@ -22,120 +18,30 @@ enum Command {
     /// Built-in maps, map_server files and procedural map families.
     #[command(subcommand)]
     Maps(trainer::maps::cli::MapsCommand),
+    /// Print the simulated laser scan of a robot at a pose: {"ranges": [1080 numbers]}.
+    Scan(cli::sim::ScanArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(cli::sim::BenchCommand),
+    /// Write fixed evaluation start/target pairs for a map (JSON lines).
+    Pairs(cli::sim::PairsArgs),
+    /// Run the expert (move_base-style planner) on random pairs and report how it fares.
+    ExpertEval(cli::expert::ExpertEvalArgs),
+    /// Record expert demonstrations into a dataset file.
+    Demos(cli::expert::DemosArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
-    Export(ExportArgs),
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Numeric {
-    /// IEEE f32 weights.
-    F32,
-    /// Per-channel symmetric int8 weights, int32 biases.
-    Int8,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Observation {
-    /// 36 sectors of 5 deg over the frontal 180 deg (the paper).
-    Paper,
-    /// 10 sectors of 18 deg (the V2R-style variant of the seed's `tai` architecture).
-    V2r,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Init {
-    /// He initialisation, W ~ N(0, 2/fan_in), b = 0 (the seed's RL initialisation).
-    He,
-}
-
-#[derive(clap::Args)]
-struct ExportArgs {
-    /// Where the parameters come from.
-    #[arg(long, value_enum)]
-    init: Init,
-    /// Hidden layer widths, comma-separated (the paper's network: 1000,300,100).
-    #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
-    hidden: Vec<usize>,
-    /// Observation pipeline: paper (36 sectors + target = 38 inputs) or v2r (10 sectors + target).
-    #[arg(long, value_enum, default_value = "paper")]
-    observation: Observation,
-    /// Seed of the initialisation.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Numeric kind of the file.
-    #[arg(long, value_enum, default_value = "f32")]
-    numeric: Numeric,
-    /// Model name stored in the file's provenance.
-    #[arg(long, default_value = "example-random")]
-    name: String,
-    /// Git commit stored in the file's provenance [default: `git rev-parse HEAD` of the current
-    /// directory, or "unknown"].
-    #[arg(long)]
-    git_commit: Option<String>,
-    /// Output file.
-    #[arg(long)]
-    out: PathBuf,
-}
-
-/// The checkout's commit, with "-dirty" when the work tree has changes; "unknown" outside git.
-fn current_commit() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match (git(&["rev-parse", "HEAD"]), git(&["status", "--porcelain", "--untracked-files=no"])) {
-        (Some(head), Some(status)) if status.is_empty() => head,
-        (Some(head), Some(_)) => format!("{head}-dirty"),
-        _ => "unknown".to_string(),
-    }
-}
-
-fn run_export(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let Init::He = args.init;
-    let observation = match args.observation {
-        Observation::Paper => ObsConfig::PAPER,
-        Observation::V2r => ObsConfig::V2R,
-    };
-    let mut sizes = vec![observation.observation_len()];
-    sizes.extend(&args.hidden);
-    sizes.push(ACTIONS);
-    let params = MlpParams::he_init(&sizes, args.seed);
-    let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
-    let recipe = format!("he-init seed={} sizes={sizes:?}", args.seed);
-    let spec = ExportSpec {
-        numeric: match args.numeric {
-            Numeric::F32 => NumericKind::F32,
-            Numeric::Int8 => NumericKind::Int8,
-        },
-        hidden_activation: Activation::Tanh,
-        observation,
-        actions: SEED_RL_ACTIONS,
-        provenance: Provenance {
-            model: &args.name,
-            recipe: &recipe,
-            iterations: 0,
-            seed: args.seed,
-            git_commit: &git_commit,
-        },
-        calibration: &[],
-    };
-    let file = export(&params, &spec)?;
-    let tmp = args.out.with_extension("tmp");
-    std::fs::write(&tmp, &file)?;
-    std::fs::rename(&tmp, &args.out)?;
-    eprintln!("wrote {} ({} bytes)", args.out.display(), file.len());
-    Ok(())
+    Export(cli::export::ExportArgs),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match &cli.command {
-        Command::Export(args) => run_export(args),
+    let result = match &Cli::parse().command {
         Command::Maps(command) => trainer::maps::cli::run(command),
+        Command::Scan(args) => cli::sim::scan(args),
+        Command::Bench(command) => cli::sim::bench(command),
+        Command::Pairs(args) => cli::sim::pairs(args),
+        Command::ExpertEval(args) => cli::expert::expert_eval(args),
+        Command::Demos(args) => cli::expert::demos(args),
+        Command::Export(args) => cli::export::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

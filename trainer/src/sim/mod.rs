@@ -8,6 +8,7 @@ pub mod distance;
 pub mod env;
 pub mod grid;
 pub mod navigation;
+pub mod pairs;
 pub mod raycast;
 pub mod robot;
 pub mod world;

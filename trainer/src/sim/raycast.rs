@@ -20,31 +20,43 @@ use super::distance::DistanceField;
 use super::grid::Grid;
 
 /// Extra distance added after reaching a cell boundary, so that the next lookup falls in the
-/// next cell.
+/// next cell (in cell units).
 const BOUNDARY_NUDGE: f64 = 1e-9;
+/// Safe jumps shorter than this (in cells) are replaced by a step to the cell's exit: close to
+/// a wall the jumps shrink geometrically, and one exact step is cheaper than several tiny ones.
+const MIN_JUMP: f64 = 0.25;
+/// Marks a blocked cell in the jump table (free cells have jumps >= 1 - sqrt 2 > -1).
+const BLOCKED: f32 = -10.0;
 
 /// A grid prepared for ray casting.
 #[derive(Clone, Debug)]
 pub struct RayCaster {
     grid: Grid,
     field: DistanceField,
-    /// `D(c) - sqrt(2)·res`, the safe jump from anywhere in cell c, metres.
+    /// `D(c) - sqrt(2)·res`, the safe jump from anywhere in cell c, in cells, on the grid
+    /// padded by one cell on every side; [`BLOCKED`] marks blocked cells and the padding, so
+    /// the loop needs one load per cell and no bounds test (a ray cannot leave the padding).
     jump: Vec<f32>,
+    /// Padded width.
+    stride: usize,
 }
 
 impl RayCaster {
     /// Prepares `grid` (computes its distance field).
     pub fn new(grid: Grid) -> Self {
         let field = DistanceField::new(&grid);
-        let margin = std::f64::consts::SQRT_2 * grid.resolution();
-        let (w, h) = (grid.width(), grid.height());
-        let mut jump = vec![0.0f32; w * h];
+        let (w, h, res) = (grid.width(), grid.height(), grid.resolution());
+        let stride = w + 2;
+        let mut jump = vec![BLOCKED; stride * (h + 2)];
         for j in 0..h {
             for i in 0..w {
-                jump[j * w + i] = (f64::from(field.at(i as i64, j as i64)) - margin) as f32;
+                if !grid.is_blocked(i as i64, j as i64) {
+                    let d = f64::from(field.at(i as i64, j as i64)) / res;
+                    jump[(j + 1) * stride + i + 1] = (d - std::f64::consts::SQRT_2) as f32;
+                }
             }
         }
-        RayCaster { grid, field, jump }
+        RayCaster { grid, field, jump, stride }
     }
 
     /// The grid.
@@ -63,34 +75,44 @@ impl RayCaster {
     #[inline]
     pub fn cast(&self, origin: [f64; 2], angle: f64, max_range: f64) -> f64 {
         let (dy, dx) = angle.sin_cos();
+        self.cast_along(origin, [dx, dy], max_range)
+    }
+
+    /// [`RayCaster::cast`] along the unit vector `direction`.
+    #[inline]
+    pub fn cast_along(&self, origin: [f64; 2], direction: [f64; 2], max_range: f64) -> f64 {
+        let [dx, dy] = direction;
         let res = self.grid.resolution();
         let [ox, oy] = self.grid.origin();
         // Work in cell units relative to the grid origin: cell (i, j) spans [i, i+1) x [j, j+1).
         let (mut x, mut y) = ((origin[0] - ox) / res, (origin[1] - oy) / res);
         let limit = max_range / res;
-        let width = self.grid.width() as i64;
-        let height = self.grid.height() as i64;
-        let blocked = self.grid.blocked_cells();
         // Distances to the next x / y boundary per unit of travel.
         let inv_dx = if dx != 0.0 { 1.0 / dx } else { f64::INFINITY };
         let inv_dy = if dy != 0.0 { 1.0 / dy } else { f64::INFINITY };
+        // Padded coordinates: the grid's cell (i, j) is (i + 1, j + 1) here.
+        x += 1.0;
+        y += 1.0;
+        let (pw, ph) = (self.stride as f64, (self.jump.len() / self.stride) as f64);
+        if !(x >= 0.0 && y >= 0.0 && x < pw && y < ph) {
+            return 0.0; // outside the grid, which is blocked
+        }
         let mut t = 0.0f64;
         loop {
-            let (i, j) = (x.floor() as i64, y.floor() as i64);
-            if i < 0 || j < 0 || i >= width || j >= height {
+            // `as usize` truncates, which is floor for these non-negative coordinates
+            // (f64::floor would be a libm call on baseline x86-64, the hot spot of this loop).
+            let (i, j) = (x as usize, y as usize);
+            let jump = f64::from(self.jump[j * self.stride + i]);
+            if jump < -1.0 {
                 return (t * res).min(max_range);
             }
-            let index = j as usize * self.grid.width() + i as usize;
-            if blocked[index] {
-                return (t * res).min(max_range);
-            }
-            let jump = f64::from(self.jump[index]) / res;
-            let step = if jump >= 1.0 {
+            let step = if jump >= MIN_JUMP {
                 jump
             } else {
                 // Exit of the current cell along the ray.
-                let tx = if dx > 0.0 { (i as f64 + 1.0 - x) * inv_dx } else { (i as f64 - x) * inv_dx };
-                let ty = if dy > 0.0 { (j as f64 + 1.0 - y) * inv_dy } else { (j as f64 - y) * inv_dy };
+                let (fi, fj) = (i as f64, j as f64);
+                let tx = if dx > 0.0 { (fi + 1.0 - x) * inv_dx } else { (fi - x) * inv_dx };
+                let ty = if dy > 0.0 { (fj + 1.0 - y) * inv_dy } else { (fj - y) * inv_dy };
                 tx.abs().min(ty.abs()) + BOUNDARY_NUDGE
             };
             t += step;
@@ -136,11 +158,19 @@ impl LaserSpec {
     }
 
     /// Writes the scan of a robot at `pose` into `ranges` (length `beams`).
+    ///
+    /// Beam directions are produced by rotating the previous one by the angle increment (two
+    /// multiply-adds instead of a sine and a cosine per beam); after 1080 rotations the
+    /// direction is off by about 1e-13 rad.
     pub fn scan(&self, caster: &RayCaster, pose: [f64; 3], ranges: &mut [f32]) {
         let origin = self.origin(pose);
-        let start = pose[2] + self.angle_min;
-        for (k, r) in ranges.iter_mut().enumerate().take(self.beams) {
-            *r = caster.cast(origin, start + self.angle_increment * k as f64, self.max_range) as f32;
+        let (sin_a, cos_a) = (pose[2] + self.angle_min).sin_cos();
+        let (sin_inc, cos_inc) = self.angle_increment.sin_cos();
+        let mut direction = [cos_a, sin_a];
+        for r in ranges.iter_mut().take(self.beams) {
+            *r = caster.cast_along(origin, direction, self.max_range) as f32;
+            let [c, s] = direction;
+            direction = [c * cos_inc - s * sin_inc, s * cos_inc + c * sin_inc];
         }
     }
 }

@@ -1,0 +1,113 @@
+//! `trainer export`: write a weights file.
+
+use crate::export::{ExportSpec, SEED_RL_ACTIONS, export};
+use crate::params::MlpParams;
+use clap::ValueEnum;
+use policy_core::obs::ObsConfig;
+use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Numeric {
+    /// IEEE f32 weights.
+    F32,
+    /// Per-channel symmetric int8 weights, int32 biases.
+    Int8,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Observation {
+    /// 36 sectors of 5 deg over the frontal 180 deg (the paper).
+    Paper,
+    /// 10 sectors of 18 deg (the V2R-style variant of the seed's `tai` architecture).
+    V2r,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Init {
+    /// He initialisation, W ~ N(0, 2/fan_in), b = 0 (the seed's RL initialisation).
+    He,
+}
+
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// Where the parameters come from.
+    #[arg(long, value_enum)]
+    pub init: Init,
+    /// Hidden layer widths, comma-separated (the paper's network: 1000,300,100).
+    #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
+    pub hidden: Vec<usize>,
+    /// Observation pipeline: paper (36 sectors + target = 38 inputs) or v2r (10 sectors + target).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub observation: Observation,
+    /// Seed of the initialisation.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Numeric kind of the file.
+    #[arg(long, value_enum, default_value = "f32")]
+    pub numeric: Numeric,
+    /// Model name stored in the file's provenance.
+    #[arg(long, default_value = "example-random")]
+    pub name: String,
+    /// Git commit stored in the file's provenance [default: `git rev-parse HEAD` of the current
+    /// directory, or "unknown"].
+    #[arg(long)]
+    pub git_commit: Option<String>,
+    /// Output file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// The checkout's commit, with "-dirty" when the work tree has changes; "unknown" outside git.
+fn current_commit() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match (git(&["rev-parse", "HEAD"]), git(&["status", "--porcelain", "--untracked-files=no"])) {
+        (Some(head), Some(status)) if status.is_empty() => head,
+        (Some(head), Some(_)) => format!("{head}-dirty"),
+        _ => "unknown".to_string(),
+    }
+}
+
+pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let Init::He = args.init;
+    let observation = match args.observation {
+        Observation::Paper => ObsConfig::PAPER,
+        Observation::V2r => ObsConfig::V2R,
+    };
+    let mut sizes = vec![observation.observation_len()];
+    sizes.extend(&args.hidden);
+    sizes.push(ACTIONS);
+    let params = MlpParams::he_init(&sizes, args.seed);
+    let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
+    let recipe = format!("he-init seed={} sizes={sizes:?}", args.seed);
+    let spec = ExportSpec {
+        numeric: match args.numeric {
+            Numeric::F32 => NumericKind::F32,
+            Numeric::Int8 => NumericKind::Int8,
+        },
+        hidden_activation: Activation::Tanh,
+        observation,
+        actions: SEED_RL_ACTIONS,
+        provenance: Provenance {
+            model: &args.name,
+            recipe: &recipe,
+            iterations: 0,
+            seed: args.seed,
+            git_commit: &git_commit,
+        },
+        calibration: &[],
+    };
+    let file = export(&params, &spec)?;
+    let tmp = args.out.with_extension("tmp");
+    std::fs::write(&tmp, &file)?;
+    std::fs::rename(&tmp, &args.out)?;
+    eprintln!("wrote {} ({} bytes)", args.out.display(), file.len());
+    Ok(())
+}

@@ -1,0 +1,93 @@
+//! `trainer scan`, `trainer bench sim`, `trainer pairs`.
+
+use super::world;
+use crate::bench::bench_sim;
+use crate::sim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, generate, to_json_lines};
+use crate::sim::raycast::LaserSpec;
+use std::path::PathBuf;
+
+/// `trainer scan`.
+#[derive(clap::Args)]
+pub struct ScanArgs {
+    /// Map: a built-in name or a map_server YAML file.
+    #[arg(long)]
+    pub map: String,
+    /// Robot centre pose in the map frame: X,Y,THETA (metres, metres, radians).
+    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
+    pub pose: Vec<f64>,
+}
+
+/// Prints `{"ranges": [...]}` for the UTM-30LX at the pose.
+pub fn scan(args: &ScanArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let world = world(&args.map)?;
+    let [x, y, theta] = args.pose[..] else {
+        return Err("--pose takes X,Y,THETA".into());
+    };
+    if ![x, y, theta].iter().all(|v| v.is_finite()) {
+        return Err("--pose must be finite".into());
+    }
+    let laser = LaserSpec::UTM30LX;
+    let mut ranges = vec![0.0f32; laser.beams];
+    laser.scan(world.caster(), [x, y, theta], &mut ranges);
+    println!("{}", serde_json::json!({ "ranges": ranges }));
+    Ok(())
+}
+
+/// `trainer bench ...`.
+#[derive(clap::Subcommand)]
+pub enum BenchCommand {
+    /// Ray casts per second per core and environment steps per second (1080-beam scan,
+    /// collision, reward, observation), on one thread and on all cores.
+    Sim {
+        /// Map to measure on.
+        #[arg(long, default_value = "complex")]
+        map: String,
+        /// Seconds per measurement.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Runs a benchmark.
+pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
+    let BenchCommand::Sim { map, seconds, json } = command;
+    let result = bench_sim(world(map)?, *seconds);
+    if *json {
+        println!("{}", serde_json::to_string(&result)?);
+    } else {
+        println!("map {} ({})", result.map, result.method);
+        println!("rays per second, one core:        {:>12.0}", result.rays_per_sec_per_core);
+        println!("env steps per second, one core:   {:>12.0}", result.steps_per_sec_per_core);
+        println!("env steps per second, {} threads: {:>12.0}", result.threads, result.steps_per_sec_all_threads);
+    }
+    Ok(())
+}
+
+/// `trainer pairs`.
+#[derive(clap::Args)]
+pub struct PairsArgs {
+    /// Map: a built-in name or a map_server YAML file.
+    #[arg(long)]
+    pub map: String,
+    /// Number of pairs.
+    #[arg(long, default_value_t = EVALUATION_PAIRS)]
+    pub count: usize,
+    /// Seed.
+    #[arg(long, default_value_t = EVALUATION_SEED)]
+    pub seed: u64,
+    /// Output file (JSON lines {"start": [x, y, theta], "target": [x, y]}).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Writes evaluation pairs.
+pub fn pairs(args: &PairsArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let world = world(&args.map)?;
+    let pairs = generate(&world, args.count, args.seed)?;
+    std::fs::write(&args.out, to_json_lines(&pairs))?;
+    eprintln!("wrote {} pairs on {} to {}", pairs.len(), world.name(), args.out.display());
+    Ok(())
+}

@@ -1,0 +1,101 @@
+//! Evaluation sets: fixed start/target pairs per map, as JSON lines
+//! `{"start": [x, y, theta], "target": [x, y]}` (map frame, metres, radians), so that every
+//! model is judged on the same episodes.
+
+use super::robot::Pose;
+use super::world::{SpawnError, World};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Pairs per map in the shipped evaluation sets.
+pub const EVALUATION_PAIRS: usize = 100;
+/// Seed of the shipped evaluation sets.
+pub const EVALUATION_SEED: u64 = 2018;
+
+/// One evaluation episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pair {
+    /// Robot centre pose at the start.
+    pub start: Pose,
+    /// Target.
+    pub target: [f64; 2],
+}
+
+/// Why a pairs file could not be used.
+#[derive(Debug)]
+pub enum PairsError {
+    /// Reading failed.
+    Io(String, std::io::Error),
+    /// A line is not a pair.
+    Parse {
+        /// File.
+        path: String,
+        /// Line number, from 1.
+        line: usize,
+        /// What is wrong.
+        error: String,
+    },
+}
+
+impl std::fmt::Display for PairsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PairsError::Io(path, e) => write!(f, "{path}: {e}"),
+            PairsError::Parse { path, line, error } => write!(f, "{path}:{line}: {error}"),
+        }
+    }
+}
+
+impl std::error::Error for PairsError {}
+
+/// `count` pairs drawn on `world` from `seed` with the episode sampler.
+pub fn generate(world: &World, count: usize, seed: u64) -> Result<Vec<Pair>, SpawnError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count).map(|_| world.draw_pair(&mut rng).map(|(start, target)| Pair { start, target })).collect()
+}
+
+/// JSON lines, one pair per line.
+pub fn to_json_lines(pairs: &[Pair]) -> String {
+    pairs.iter().map(|p| serde_json::to_string(p).expect("pairs serialise") + "\n").collect()
+}
+
+/// Reads a pairs file; blank lines are skipped, a bad line is an error naming its number.
+pub fn read(path: &Path) -> Result<Vec<Pair>, PairsError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| PairsError::Io(name.clone(), e))?;
+    parse(&text, &name)
+}
+
+/// Parses pairs from JSON lines.
+pub fn parse(text: &str, name: &str) -> Result<Vec<Pair>, PairsError> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            let pair: Pair = serde_json::from_str(l)
+                .map_err(|e| PairsError::Parse { path: name.into(), line: i + 1, error: e.to_string() })?;
+            let finite = pair.start.iter().chain(&pair.target).all(|v| v.is_finite());
+            if finite {
+                Ok(pair)
+            } else {
+                Err(PairsError::Parse { path: name.into(), line: i + 1, error: "non-finite coordinate".into() })
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_round_trip_and_errors_name_the_line() {
+        let pairs = vec![Pair { start: [1.0, 2.0, 0.5], target: [3.0, -4.0] }, Pair { start: [0.0; 3], target: [1.0, 1.0] }];
+        assert_eq!(parse(&to_json_lines(&pairs), "p").unwrap(), pairs);
+        let text = "{\"start\": [1, 2, 0], \"target\": [3, 4]}\n\n{\"start\": [1, 2], \"target\": [3, 4]}\n";
+        let err = parse(text, "pairs.jsonl").unwrap_err().to_string();
+        assert!(err.starts_with("pairs.jsonl:3:"), "{err}");
+    }
+}

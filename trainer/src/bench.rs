@@ -1,7 +1,7 @@
 //! `trainer bench sim`: ray-casting and environment-step throughput.
 
-use crate::sim::env::{EpisodeConfig, Env, RewardKind};
 use crate::sim::batch::{BatchEnv, BatchStep};
+use crate::sim::env::{Env, EpisodeConfig, RewardKind};
 use crate::sim::raycast::LaserSpec;
 use crate::sim::world::World;
 use rand::{RngExt, SeedableRng};
@@ -34,7 +34,8 @@ pub fn bench_sim(world: World, seconds: f64) -> SimBench {
     let worlds = Arc::new(vec![world]);
     let laser = LaserSpec::UTM30LX;
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let poses: Vec<_> = (0..256).map(|_| worlds[0].draw_pair(&mut rng).expect("map has free space").0).collect();
+    let poses: Vec<_> =
+        (0..256).map(|_| worlds[0].draw_pair(&mut rng).expect("map has free space").0).collect();
 
     let mut ranges = vec![0.0f32; laser.beams];
     let (mut scans, start) = (0usize, Instant::now());

@@ -6,7 +6,7 @@
 //! finite, so a truncated or corrupted dataset is an error, never silently shorter data.
 
 use crate::expert::Expert;
-use crate::sim::env::{EpisodeConfig, Env, Outcome, RewardKind};
+use crate::sim::env::{Env, EpisodeConfig, Outcome, RewardKind};
 use crate::sim::world::World;
 use indicatif::{ProgressBar, ProgressStyle};
 use policy_core::crc32::crc32;
@@ -112,7 +112,8 @@ impl Demonstrations {
     /// Decodes and validates a dataset; `name` is used in error messages.
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Self, DatasetError> {
         let invalid = |why: String| DatasetError::Invalid(name.to_string(), why);
-        let (content, stored) = bytes.split_at_checked(bytes.len().wrapping_sub(4)).ok_or_else(|| invalid("truncated".into()))?;
+        let (content, stored) =
+            bytes.split_at_checked(bytes.len().wrapping_sub(4)).ok_or_else(|| invalid("truncated".into()))?;
         let computed = crc32(content);
         if stored != computed.to_le_bytes() {
             return Err(invalid(format!("CRC-32 mismatch (content {computed:08X})")));
@@ -120,14 +121,15 @@ impl Demonstrations {
         if content.get(..4) != Some(&DATASET_MAGIC[..]) {
             return Err(invalid("wrong magic (not a demonstrations file)".into()));
         }
-        let file: DatasetFile = postcard::from_bytes(content).map_err(|e| invalid(format!("malformed: {e}")))?;
+        let file: DatasetFile =
+            postcard::from_bytes(content).map_err(|e| invalid(format!("malformed: {e}")))?;
         if file.version != DATASET_VERSION {
             return Err(invalid(format!("version {}, this build reads {DATASET_VERSION}", file.version)));
         }
         file.observation.plan().map_err(|e| invalid(format!("observation config: {e}")))?;
         let obs_len = file.observation.observation_len();
         let steps = file.actions.len() / 2;
-        if file.actions.len() % 2 != 0 || file.observations.len() != steps * obs_len {
+        if !file.actions.len().is_multiple_of(2) || file.observations.len() != steps * obs_len {
             return Err(invalid(format!(
                 "{} observation values and {} action values do not make whole steps of {obs_len} + 2",
                 file.observations.len(),
@@ -186,8 +188,10 @@ pub fn record(
     let expert = Expert::default();
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(trajectories as u64) };
     bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trajectories, {elapsed} elapsed, ETA {eta}")
-            .expect("valid template"),
+        ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} trajectories, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("valid template"),
     );
     bar.set_message("recording");
     let mut data = Demonstrations {
@@ -263,6 +267,8 @@ mod tests {
         assert!(err.contains("demo.rids") && err.contains("not finite"), "{err}");
         let mut d = sample();
         d.episode_starts = vec![0, 5];
-        assert!(Demonstrations::from_bytes(&d.to_bytes(), "x").unwrap_err().to_string().contains("boundaries"));
+        assert!(
+            Demonstrations::from_bytes(&d.to_bytes(), "x").unwrap_err().to_string().contains("boundaries")
+        );
     }
 }

@@ -3,7 +3,7 @@
 use super::world;
 use crate::demos::record;
 use crate::expert::Expert;
-use crate::sim::env::{EpisodeConfig, Env, Outcome};
+use crate::sim::env::{Env, EpisodeConfig, Outcome};
 use crate::sim::world::World;
 use policy_core::obs::ObsConfig;
 use rand::SeedableRng;

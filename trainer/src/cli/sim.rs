@@ -13,22 +13,29 @@ pub struct ScanArgs {
     #[arg(long)]
     pub map: String,
     /// Robot centre pose in the map frame: X,Y,THETA (metres, metres, radians).
-    #[arg(long, value_delimiter = ',', num_args = 3, allow_negative_numbers = true)]
-    pub pose: Vec<f64>,
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    pub pose: [f64; 3],
+}
+
+/// Parses "X,Y,THETA" into three finite numbers.
+fn parse_pose(text: &str) -> Result<[f64; 3], String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match values[..] {
+        [x, y, theta] if values.iter().all(|v| v.is_finite()) => Ok([x, y, theta]),
+        [_, _, _] => Err("the pose must be finite".into()),
+        _ => Err(format!("expected X,Y,THETA, got {} values", values.len())),
+    }
 }
 
 /// Prints `{"ranges": [...]}` for the UTM-30LX at the pose.
 pub fn scan(args: &ScanArgs) -> Result<(), Box<dyn std::error::Error>> {
     let world = world(&args.map)?;
-    let [x, y, theta] = args.pose[..] else {
-        return Err("--pose takes X,Y,THETA".into());
-    };
-    if ![x, y, theta].iter().all(|v| v.is_finite()) {
-        return Err("--pose must be finite".into());
-    }
     let laser = LaserSpec::UTM30LX;
     let mut ranges = vec![0.0f32; laser.beams];
-    laser.scan(world.caster(), [x, y, theta], &mut ranges);
+    laser.scan(world.caster(), args.pose, &mut ranges);
     println!("{}", serde_json::json!({ "ranges": ranges }));
     Ok(())
 }
@@ -61,7 +68,10 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
         println!("map {} ({})", result.map, result.method);
         println!("rays per second, one core:        {:>12.0}", result.rays_per_sec_per_core);
         println!("env steps per second, one core:   {:>12.0}", result.steps_per_sec_per_core);
-        println!("env steps per second, {} threads: {:>12.0}", result.threads, result.steps_per_sec_all_threads);
+        println!(
+            "env steps per second, {} threads: {:>12.0}",
+            result.threads, result.steps_per_sec_all_threads
+        );
     }
     Ok(())
 }

@@ -73,7 +73,12 @@ impl NavigationFunction {
         let v = (y - self.origin[1]) / self.resolution - 0.5;
         let (i, j) = (u.floor() as i64, v.floor() as i64);
         let (fu, fv) = (u - i as f64, v - j as f64);
-        let corners = [self.cell_value(i, j), self.cell_value(i + 1, j), self.cell_value(i, j + 1), self.cell_value(i + 1, j + 1)];
+        let corners = [
+            self.cell_value(i, j),
+            self.cell_value(i + 1, j),
+            self.cell_value(i, j + 1),
+            self.cell_value(i + 1, j + 1),
+        ];
         if corners.iter().all(|c| c.is_finite()) {
             let bottom = corners[0] * (1.0 - fu) + corners[1] * fu;
             let top = corners[2] * (1.0 - fu) + corners[3] * fu;
@@ -109,7 +114,10 @@ impl NavigationFunction {
             return path;
         }
         let centre = |i: i64, j: i64| {
-            [self.origin[0] + (i as f64 + 0.5) * self.resolution, self.origin[1] + (j as f64 + 0.5) * self.resolution]
+            [
+                self.origin[0] + (i as f64 + 0.5) * self.resolution,
+                self.origin[1] + (j as f64 + 0.5) * self.resolution,
+            ]
         };
         path.push(centre(i, j));
         while self.cell_value(i, j) > 0.0 && path.len() <= steps {

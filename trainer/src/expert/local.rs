@@ -156,8 +156,9 @@ impl LocalPlanner {
             (BACK_OFF.0, 0.0)
         } else {
             self.backing = 0;
-            let command =
-                self.dynamic_window(pose, &obstacles, navigation).unwrap_or_else(|| self.recover(pose, navigation));
+            let command = self
+                .dynamic_window(pose, &obstacles, navigation)
+                .unwrap_or_else(|| self.recover(pose, navigation));
             self.idle = if command.0 > 0.01 { 0 } else { self.idle + 1 };
             if self.idle >= STUCK_STEPS {
                 self.idle = 0;
@@ -171,7 +172,14 @@ impl LocalPlanner {
 
     /// Minimum clearance along the arc of (v, omega) from `pose` over `duration` (the start
     /// excluded), and its end.
-    fn roll_out(&self, pose: Pose, v: f64, omega: f64, duration: f64, obstacles: &LocalObstacles) -> (f64, Pose) {
+    fn roll_out(
+        &self,
+        pose: Pose,
+        v: f64,
+        omega: f64,
+        duration: f64,
+        obstacles: &LocalObstacles,
+    ) -> (f64, Pose) {
         let steps = (duration / self.config.dt).round().max(1.0) as usize;
         let mut p = pose;
         let mut clearance = f64::INFINITY;
@@ -190,7 +198,8 @@ impl LocalPlanner {
     ) -> Option<(f64, f64)> {
         let c = &self.config;
         let (v0, w0) = self.last;
-        let (v_lo, v_hi) = ((v0.max(0.0) - c.acc_v * PERIOD).max(0.0), (v0.max(0.0) + c.acc_v * PERIOD).min(c.max_v));
+        let (v_lo, v_hi) =
+            ((v0.max(0.0) - c.acc_v * PERIOD).max(0.0), (v0.max(0.0) + c.acc_v * PERIOD).min(c.max_v));
         let (w_lo, w_hi) =
             ((w0 - c.acc_omega * PERIOD).max(-c.max_omega), (w0 + c.acc_omega * PERIOD).min(c.max_omega));
         let carrot = navigation.lookahead([pose[0], pose[1]], c.lookahead)?;
@@ -198,7 +207,9 @@ impl LocalPlanner {
         // jamb), accept arcs that do not get closer still: otherwise it could never leave.
         let here = obstacles.clearance(pose[0], pose[1]);
         let required = (RADIUS + c.safety_margin).min(here - 0.005).max(RADIUS);
-        let lerp = |lo: f64, hi: f64, k: usize, n: usize| if n <= 1 { hi } else { lo + (hi - lo) * k as f64 / (n - 1) as f64 };
+        let lerp = |lo: f64, hi: f64, k: usize, n: usize| {
+            if n <= 1 { hi } else { lo + (hi - lo) * k as f64 / (n - 1) as f64 }
+        };
         let mut best: Option<(f64, (f64, f64))> = None;
         for a in 0..c.samples.0 {
             let v = lerp(v_lo, v_hi, a, c.samples.0);
@@ -236,7 +247,13 @@ impl LocalPlanner {
 
     /// Close to the target: face it, then drive onto it, slowing so that the 0.2 s step ends
     /// near its centre.
-    fn approach(&self, pose: Pose, target: [f64; 2], distance: f64, obstacles: &LocalObstacles) -> (f64, f64) {
+    fn approach(
+        &self,
+        pose: Pose,
+        target: [f64; 2],
+        distance: f64,
+        obstacles: &LocalObstacles,
+    ) -> (f64, f64) {
         let c = &self.config;
         let bearing = wrap_angle((target[1] - pose[1]).atan2(target[0] - pose[0]) - pose[2]);
         let omega = (2.0 * bearing).clamp(-c.max_omega, c.max_omega);

@@ -54,7 +54,12 @@ impl Expert {
             let t = env.step(command.0, command.1);
             path.push([env.pose()[0], env.pose()[1]]);
             if t.done() {
-                return ExpertEpisode { outcome: t.outcome, steps: env.steps(), path_length: env.path_length(), path };
+                return ExpertEpisode {
+                    outcome: t.outcome,
+                    steps: env.steps(),
+                    path_length: env.path_length(),
+                    path,
+                };
             }
         }
     }

@@ -1,3 +1,61 @@
 //! Maps: loading ROS map_server files, the built-in maps, procedural map families, rendering.
+//!
+//! Everywhere a map is asked for by the user (`MAP` on the command line), it is a built-in
+//! name or the path of a map_server YAML file: [`resolve_map`].
 
+pub mod builtin;
 pub mod cli;
+pub mod connectivity;
+mod designed;
+pub mod draw;
+pub mod episodes;
+pub mod error;
+pub mod generate;
+pub mod image;
+mod load;
+mod meta;
+pub mod occupancy;
+pub mod render;
+pub mod save;
+mod seed_world;
+mod yaml;
+
+pub use error::MapError;
+pub use load::load_map_yaml;
+
+use crate::sim::Grid;
+use std::path::Path;
+
+/// A map: its grid and, for maps loaded from files, map_server's occupancy values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Map {
+    /// The built-in name, the generated family and seed, or the YAML file's stem.
+    pub name: String,
+    /// The simulator's grid.
+    pub grid: Grid,
+    /// The `nav_msgs/OccupancyGrid` values map_server would publish, row-major with row 0 at
+    /// the bottom like `grid` (0 free, 100 occupied, -1 unknown, scale and raw values as read).
+    pub occupancy: Vec<i8>,
+}
+
+impl Map {
+    /// A map made from a grid: its occupancy values are 0, 100 and -1.
+    pub fn from_grid(name: impl Into<String>, grid: Grid) -> Map {
+        let occupancy = grid.cells().iter().map(|&c| occupancy::value_of(c)).collect();
+        Map { name: name.into(), grid, occupancy }
+    }
+}
+
+/// A built-in map by name, otherwise the map_server YAML file at that path.
+pub fn resolve_map(name_or_path: &str) -> Result<Map, MapError> {
+    if let Some(builtin) = builtin::find(name_or_path) {
+        return builtin.load();
+    }
+    let path = Path::new(name_or_path);
+    // A bare word that is not a file was most likely meant as a built-in name.
+    let bare = path.components().count() == 1 && path.extension().is_none();
+    if bare && !path.exists() {
+        return Err(MapError::UnknownMap { name: name_or_path.to_string() });
+    }
+    load_map_yaml(path)
+}

@@ -6,7 +6,7 @@
 //! how rayon schedules the work. A finished episode is reset at once (the new episode's first
 //! observation is returned, with `done` set and the finished episode's outcome).
 
-use super::env::{EpisodeConfig, Env, Outcome, ResetError, Transition};
+use super::env::{Env, EpisodeConfig, Outcome, ResetError, Transition};
 use super::world::World;
 use policy_core::obs::ObsError;
 use rayon::prelude::*;
@@ -33,7 +33,9 @@ impl std::fmt::Display for BatchError {
         match self {
             BatchError::Reset(e) => write!(f, "reset failed: {e}"),
             BatchError::Observation(e) => write!(f, "observation failed: {e}"),
-            BatchError::ActionCount { expected, found } => write!(f, "{found} action values, expected {expected}"),
+            BatchError::ActionCount { expected, found } => {
+                write!(f, "{found} action values, expected {expected}")
+            }
         }
     }
 }
@@ -156,7 +158,8 @@ mod tests {
             let mut out = BatchStep::default();
             let (mut rewards, mut outcomes) = (Vec::new(), Vec::new());
             for t in 0..50 {
-                let actions: Vec<f32> = (0..6).flat_map(|k| [0.4, ((t + k) % 5) as f32 * 0.5 - 1.0]).collect();
+                let actions: Vec<f32> =
+                    (0..6).flat_map(|k| [0.4, ((t + k) % 5) as f32 * 0.5 - 1.0]).collect();
                 batch.step(&actions, &mut out).unwrap();
                 rewards.extend(&out.rewards);
                 outcomes.extend(&out.outcomes);

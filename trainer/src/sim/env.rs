@@ -79,7 +79,11 @@ impl EpisodeConfig {
 
     /// Evaluation: 1500 steps, a crash ends the episode.
     pub fn evaluation() -> Self {
-        EpisodeConfig { timeout: EVALUATION_TIMEOUT, end_on_crash: true, ..Self::training(RewardKind::Sparse) }
+        EpisodeConfig {
+            timeout: EVALUATION_TIMEOUT,
+            end_on_crash: true,
+            ..Self::training(RewardKind::Sparse)
+        }
     }
 }
 
@@ -171,9 +175,7 @@ impl Env {
         self.path_length = 0.0;
         self.crashed = false;
         self.field = match self.config.reward {
-            RewardKind::ShortestPath => {
-                Some(DistanceToTarget::new(self.worlds[world].navigation(), target))
-            }
+            RewardKind::ShortestPath => Some(DistanceToTarget::new(self.worlds[world].navigation(), target)),
             _ => None,
         };
     }
@@ -352,7 +354,11 @@ mod tests {
     fn stalls_cost_one_and_end_only_evaluation_episodes() {
         let target = [3.0, 2.0];
         let start = [5.95 - 0.05 - robot::RADIUS - 0.01, 2.0, 0.0]; // near the east wall
-        let mut train = Env::new(room(), EpisodeConfig { collision_penalty: 0.1, ..EpisodeConfig::training(RewardKind::Sparse) }, 1);
+        let mut train = Env::new(
+            room(),
+            EpisodeConfig { collision_penalty: 0.1, ..EpisodeConfig::training(RewardKind::Sparse) },
+            1,
+        );
         train.reset_to(0, start, target);
         let t = train.step(0.7, 0.0);
         assert_eq!((t.cost, t.outcome), (1.0, Outcome::Running));
@@ -364,7 +370,8 @@ mod tests {
 
     #[test]
     fn timeout_after_the_configured_steps() {
-        let mut env = Env::new(room(), EpisodeConfig { timeout: 3, ..EpisodeConfig::training(RewardKind::Sparse) }, 1);
+        let mut env =
+            Env::new(room(), EpisodeConfig { timeout: 3, ..EpisodeConfig::training(RewardKind::Sparse) }, 1);
         env.reset_to(0, [1.0, 1.0, 0.0], [5.0, 3.0]);
         assert_eq!(env.step(0.0, 0.5).outcome, Outcome::Running);
         assert_eq!(env.step(0.0, 0.5).outcome, Outcome::Running);

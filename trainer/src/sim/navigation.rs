@@ -38,7 +38,8 @@ impl CoarseMask {
                 }
                 // The coarse cells this map cell overlaps.
                 let lo = |c: usize| ((c as f64 * grid.resolution()) / resolution + 1e-9).floor() as usize;
-                let hi = |c: usize| (((c + 1) as f64 * grid.resolution()) / resolution - 1e-9).floor() as usize;
+                let hi =
+                    |c: usize| (((c + 1) as f64 * grid.resolution()) / resolution - 1e-9).floor() as usize;
                 for cj in lo(j)..=hi(j).min(height - 1) {
                     for ci in lo(i)..=hi(i).min(width - 1) {
                         raw[cj * width + ci] = true;
@@ -92,7 +93,10 @@ impl CoarseMask {
 
     /// Map-frame centre of cell (i, j).
     pub fn centre_of(&self, i: usize, j: usize) -> [f64; 2] {
-        [self.origin[0] + (i as f64 + 0.5) * self.resolution, self.origin[1] + (j as f64 + 0.5) * self.resolution]
+        [
+            self.origin[0] + (i as f64 + 0.5) * self.resolution,
+            self.origin[1] + (j as f64 + 0.5) * self.resolution,
+        ]
     }
 }
 

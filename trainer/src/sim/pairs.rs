@@ -74,13 +74,20 @@ pub fn parse(text: &str, name: &str) -> Result<Vec<Pair>, PairsError> {
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
-            let pair: Pair = serde_json::from_str(l)
-                .map_err(|e| PairsError::Parse { path: name.into(), line: i + 1, error: e.to_string() })?;
+            let pair: Pair = serde_json::from_str(l).map_err(|e| PairsError::Parse {
+                path: name.into(),
+                line: i + 1,
+                error: e.to_string(),
+            })?;
             let finite = pair.start.iter().chain(&pair.target).all(|v| v.is_finite());
             if finite {
                 Ok(pair)
             } else {
-                Err(PairsError::Parse { path: name.into(), line: i + 1, error: "non-finite coordinate".into() })
+                Err(PairsError::Parse {
+                    path: name.into(),
+                    line: i + 1,
+                    error: "non-finite coordinate".into(),
+                })
             }
         })
         .collect()
@@ -92,7 +99,10 @@ mod tests {
 
     #[test]
     fn lines_round_trip_and_errors_name_the_line() {
-        let pairs = vec![Pair { start: [1.0, 2.0, 0.5], target: [3.0, -4.0] }, Pair { start: [0.0; 3], target: [1.0, 1.0] }];
+        let pairs = vec![
+            Pair { start: [1.0, 2.0, 0.5], target: [3.0, -4.0] },
+            Pair { start: [0.0; 3], target: [1.0, 1.0] },
+        ];
         assert_eq!(parse(&to_json_lines(&pairs), "p").unwrap(), pairs);
         let text = "{\"start\": [1, 2, 0], \"target\": [3, 4]}\n\n{\"start\": [1, 2], \"target\": [3, 4]}\n";
         let err = parse(text, "pairs.jsonl").unwrap_err().to_string();

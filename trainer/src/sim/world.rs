@@ -181,7 +181,11 @@ impl World {
     pub fn connected(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         let region = |p: [f64; 2]| {
             let cell = self.grid().cell_of(p[0], p[1]);
-            self.spawn.cells.binary_search_by(|&(i, j)| (j, i).cmp(&(cell.1, cell.0))).ok().map(|c| self.spawn.region_of[c])
+            self.spawn
+                .cells
+                .binary_search_by(|&(i, j)| (j, i).cmp(&(cell.1, cell.0)))
+                .ok()
+                .map(|c| self.spawn.region_of[c])
         };
         matches!((region(a), region(b)), (Some(x), Some(y)) if x == y)
     }

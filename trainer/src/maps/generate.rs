@@ -1,0 +1,353 @@
+//! Procedural map families, for training on many maps and for evaluating on maps no model has
+//! seen. A map is a function of its family and seed alone.
+//!
+//! Every family is connected by construction, for a robot that needs gaps of about 0.7 m:
+//! - `rooms`: the square is split recursively into rooms (binary space partition); each
+//!   dividing wall gets one door of 0.9-1.3 m, so the rooms form a tree, and no later wall may
+//!   cross a door's surroundings. Furniture keeps 0.8 m from walls and other furniture, and
+//!   out of the doors' surroundings;
+//! - `clutter`: free-standing thin walls, noisy blobs, discs and boxes, each kept 0.8 m from
+//!   everything else;
+//! - `maze`: a perfect maze (randomised depth-first search) on a lattice of 1.6-2.5 m cells,
+//!   with some extra walls removed to make loops.
+
+use super::Map;
+use super::connectivity::{DiscStencil, collision_mask};
+use super::draw::{Shape, border, cells_in, fill};
+use crate::sim::{Cell, Grid};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+/// Side of a generated map, metres.
+pub const SIDE: f64 = 10.0;
+/// Cell side of a generated map, metres.
+pub const RESOLUTION: f64 = 0.05;
+/// Lower-left corner of a generated map: the map spans [-5, 5] in x and y.
+pub const ORIGIN: [f64; 2] = [-SIDE / 2.0, -SIDE / 2.0];
+/// Thickness of a generated map's outer walls.
+const BORDER: f64 = 0.1;
+
+/// A family of generated maps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Family {
+    /// Rooms and doors, with furniture.
+    Rooms,
+    /// Thin walls, noisy blobs, discs and boxes.
+    Clutter,
+    /// A maze of corridors.
+    Maze,
+}
+
+impl Family {
+    /// The family's name, as on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Rooms => "rooms",
+            Family::Clutter => "clutter",
+            Family::Maze => "maze",
+        }
+    }
+}
+
+/// The map of `family` for `seed`, named `<family>-<seed>`: 10 m x 10 m at 5 cm, spanning
+/// [-5, 5] in x and y, closed by outer walls.
+pub fn generate(family: Family, seed: u64) -> Map {
+    let mut dice = Dice::new(seed, family as u64);
+    let mut grid = Grid::free((SIDE / RESOLUTION) as usize, (SIDE / RESOLUTION) as usize, RESOLUTION, ORIGIN);
+    border(&mut grid, BORDER);
+    let grid = match family {
+        Family::Rooms => rooms(grid, &mut dice),
+        Family::Clutter => clutter(grid, &mut dice),
+        Family::Maze => maze(grid, &mut dice),
+    };
+    Map::from_grid(format!("{}-{seed}", family.name()), grid)
+}
+
+/// Uniform numbers from ChaCha8, computed here rather than by `rand`'s distributions so that a
+/// seed's map cannot change with a `rand` release.
+pub(crate) struct Dice(ChaCha8Rng);
+
+impl Dice {
+    /// Numbers for `seed`; each `stream` (e.g. a family) gets an independent sequence.
+    pub(crate) fn new(seed: u64, stream: u64) -> Dice {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream);
+        Dice(rng)
+    }
+
+    /// Uniform in [lo, hi).
+    pub(crate) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        let unit = (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * unit
+    }
+
+    /// Uniform in 0..n (n > 0), by multiply-shift (bias below 2^-32 for our n).
+    pub(crate) fn below(&mut self, n: usize) -> usize {
+        ((u128::from(self.0.next_u64()) * n as u128) >> 64) as usize
+    }
+
+    /// True with probability `p`.
+    pub(crate) fn chance(&mut self, p: f64) -> bool {
+        self.uniform(0.0, 1.0) < p
+    }
+}
+
+/// Places obstacles that keep a clearance from everything already drawn (and from the map's
+/// edge), so that the free space stays connected with gaps of at least the clearance.
+pub(crate) struct Placer {
+    grid: Grid,
+    /// Cells within the clearance of an obstacle: no new obstacle may cover them.
+    forbidden: Vec<bool>,
+    disc: DiscStencil,
+}
+
+impl Placer {
+    pub(crate) fn new(grid: Grid, clearance: f64) -> Placer {
+        let forbidden = collision_mask(&grid, clearance);
+        Placer { disc: DiscStencil::new(clearance, grid.resolution()), grid, forbidden }
+    }
+
+    /// Draws `shape` if none of its cells is within the clearance of an obstacle; returns
+    /// whether it did.
+    pub(crate) fn place(&mut self, shape: &Shape) -> bool {
+        let cells = cells_in(&self.grid, shape);
+        let width = self.grid.width();
+        if cells.is_empty() || cells.iter().any(|&(i, j)| self.forbidden[j * width + i]) {
+            return false;
+        }
+        let height = self.grid.height();
+        for &(i, j) in &cells {
+            self.grid.set(i, j, Cell::Occupied);
+            self.disc.paint(&mut self.forbidden, width, height, i, j);
+        }
+        true
+    }
+
+    /// Keeps obstacles out of `shape` (e.g. the way through a door).
+    pub(crate) fn forbid(&mut self, shape: &Shape) {
+        for (i, j) in cells_in(&self.grid, shape) {
+            self.forbidden[j * self.grid.width() + i] = true;
+        }
+    }
+
+    /// A uniformly random point of the map at least `margin` inside its edges.
+    pub(crate) fn point(&self, dice: &mut Dice, margin: f64) -> [f64; 2] {
+        let [x0, y0, x1, y1] = self.grid.bounds();
+        [dice.uniform(x0 + margin, x1 - margin), dice.uniform(y0 + margin, y1 - margin)]
+    }
+
+    pub(crate) fn into_grid(self) -> Grid {
+        self.grid
+    }
+}
+
+/// A noisy blob of mean radius `radius`: a few random low harmonics give it a lumpy outline,
+/// and per-vertex jitter a rough edge (the paper's "blobs" test map).
+pub(crate) fn noisy_blob(dice: &mut Dice, centre: [f64; 2], radius: f64) -> Shape {
+    const VERTICES: usize = 48;
+    let harmonics: Vec<(f64, f64, f64)> = (2..=5)
+        .map(|k| (f64::from(k), dice.uniform(0.0, 0.35 / f64::from(k)), dice.uniform(0.0, TAU)))
+        .collect();
+    let radii = (0..VERTICES)
+        .map(|v| {
+            let theta = TAU * v as f64 / VERTICES as f64;
+            let lumps: f64 = harmonics.iter().map(|&(k, a, phase)| a * (k * theta + phase).cos()).sum();
+            radius * (1.0 + lumps + dice.uniform(-0.08, 0.08)).max(0.3)
+        })
+        .collect();
+    Shape::Blob { centre, radii }
+}
+
+/// Tries `attempts` random shapes from `make`, keeping those the placer accepts.
+fn scatter(
+    placer: &mut Placer,
+    dice: &mut Dice,
+    attempts: usize,
+    make: impl Fn(&mut Dice, [f64; 2]) -> Shape,
+) {
+    for _ in 0..attempts {
+        let centre = placer.point(dice, 0.5);
+        let shape = make(dice, centre);
+        placer.place(&shape);
+    }
+}
+
+fn clutter(grid: Grid, dice: &mut Dice) -> Grid {
+    let mut placer = Placer::new(grid, 0.8);
+    let walls = 2 + dice.below(3);
+    scatter(&mut placer, dice, 6 * walls, |dice, centre| {
+        let length = dice.uniform(1.5, 3.5);
+        let angle = if dice.chance(0.6) { FRAC_PI_2 * dice.below(2) as f64 } else { dice.uniform(0.0, TAU) };
+        Shape::Rect { centre, half: [length / 2.0, 0.05], angle }
+    });
+    let attempts = 60 + dice.below(120);
+    scatter(&mut placer, dice, attempts, |dice, centre| match dice.below(4) {
+        0 => Shape::Disc { centre, radius: dice.uniform(0.15, 0.45) },
+        1 => Shape::Rect {
+            centre,
+            half: [dice.uniform(0.15, 0.5), dice.uniform(0.15, 0.5)],
+            angle: dice.uniform(0.0, TAU),
+        },
+        _ => {
+            let radius = dice.uniform(0.2, 0.6);
+            noisy_blob(dice, centre, radius)
+        }
+    });
+    placer.into_grid()
+}
+
+/// An axis-aligned rectangle of the map, metres.
+#[derive(Clone, Copy, Debug)]
+struct Area {
+    min: [f64; 2],
+    max: [f64; 2],
+}
+
+impl Area {
+    fn size(&self, axis: usize) -> f64 {
+        self.max[axis] - self.min[axis]
+    }
+
+    fn overlaps(&self, other: &Area) -> bool {
+        (0..2).all(|a| self.min[a] < other.max[a] && other.min[a] < self.max[a])
+    }
+}
+
+fn rooms(mut grid: Grid, dice: &mut Dice) -> Grid {
+    const WALL: f64 = 0.1;
+    const MIN_ROOM: f64 = 2.2;
+    const MAX_ROOM: f64 = 4.5;
+    let inner = Area { min: [ORIGIN[0] + BORDER, ORIGIN[1] + BORDER], max: [-ORIGIN[0] - BORDER; 2] };
+    let mut pending = vec![inner];
+    let mut rooms = Vec::new();
+    // The surroundings of every door: no later wall may cross them.
+    let mut door_zones: Vec<Area> = Vec::new();
+    while let Some(area) = pending.pop() {
+        // Cut across the longer side: always when the room is too big, sometimes otherwise.
+        let axis = if area.size(0) >= area.size(1) { 0 } else { 1 };
+        let long = area.size(axis);
+        let splittable = long >= 2.0 * MIN_ROOM + WALL;
+        if !splittable || (long <= MAX_ROOM && dice.chance(0.4)) {
+            rooms.push(area);
+            continue;
+        }
+        let other = 1 - axis;
+        let split = (0..20).find_map(|_| {
+            let at = dice.uniform(area.min[axis] + MIN_ROOM, area.max[axis] - MIN_ROOM);
+            let mut wall = area;
+            wall.min[axis] = at - WALL / 2.0;
+            wall.max[axis] = at + WALL / 2.0;
+            (!door_zones.iter().any(|zone| zone.overlaps(&wall))).then_some((at, wall))
+        });
+        let Some((at, wall)) = split else {
+            rooms.push(area);
+            continue;
+        };
+        fill(&mut grid, &Shape::aabb(wall.min, wall.max), Cell::Occupied);
+        let width = dice.uniform(0.9, 1.3);
+        let start = dice.uniform(area.min[other] + 0.3, area.max[other] - 0.3 - width);
+        let mut door = wall;
+        door.min[other] = start;
+        door.max[other] = start + width;
+        fill(&mut grid, &Shape::aabb(door.min, door.max), Cell::Free);
+        let mut zone = door;
+        for a in 0..2 {
+            zone.min[a] -= 0.6;
+            zone.max[a] += 0.6;
+        }
+        door_zones.push(zone);
+        let (mut low, mut high) = (area, area);
+        low.max[axis] = at - WALL / 2.0;
+        high.min[axis] = at + WALL / 2.0;
+        pending.extend([low, high]);
+    }
+    let mut placer = Placer::new(grid, 0.8);
+    for zone in &door_zones {
+        placer.forbid(&Shape::aabb(zone.min, zone.max));
+    }
+    for room in &rooms {
+        // About one piece per 4 m^2, when they fit.
+        let pieces = (room.size(0) * room.size(1) / 4.0).ceil() as usize;
+        let mut placed = 0;
+        for _ in 0..12 * pieces {
+            if placed == pieces {
+                break;
+            }
+            let centre = [dice.uniform(room.min[0], room.max[0]), dice.uniform(room.min[1], room.max[1])];
+            let shape = if dice.chance(0.7) {
+                // Desks, shelves and cabinets, along the room's axes.
+                let (a, b) = (dice.uniform(0.25, 0.8), dice.uniform(0.2, 0.4));
+                let half = if dice.chance(0.5) { [a, b] } else { [b, a] };
+                Shape::Rect { centre, half, angle: 0.0 }
+            } else {
+                Shape::Disc { centre, radius: dice.uniform(0.2, 0.5) }
+            };
+            placed += usize::from(placer.place(&shape));
+        }
+    }
+    placer.into_grid()
+}
+
+fn maze(mut grid: Grid, dice: &mut Dice) -> Grid {
+    let n = 4 + dice.below(3);
+    let thickness = dice.uniform(0.1, 0.2);
+    // Lattice lines run along the outer walls' centre lines.
+    let lo = ORIGIN[0] + BORDER / 2.0;
+    let step = (SIDE - BORDER) / n as f64;
+    let at = |k: usize| lo + k as f64 * step;
+    // Walls between cells: `east[j * n + i]` between (i, j) and (i + 1, j), `north[..]` between
+    // (i, j) and (i, j + 1).
+    let mut east = vec![true; n * n];
+    let mut north = vec![true; n * n];
+    let mut visited = vec![false; n * n];
+    let mut stack = vec![dice.below(n * n)];
+    visited[stack[0]] = true;
+    while let Some(&cell) = stack.last() {
+        let (i, j) = (cell % n, cell / n);
+        let options: Vec<usize> = [
+            (i + 1 < n).then(|| cell + 1),
+            (i > 0).then(|| cell - 1),
+            (j + 1 < n).then(|| cell + n),
+            (j > 0).then(|| cell - n),
+        ]
+        .into_iter()
+        .flatten()
+        .filter(|&c| !visited[c])
+        .collect();
+        if options.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let next = options[dice.below(options.len())];
+        let (low, high) = (cell.min(next), cell.max(next));
+        if high == low + 1 {
+            east[low] = false
+        } else {
+            north[low] = false
+        }
+        visited[next] = true;
+        stack.push(next);
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let cell = j * n + i;
+            // Interior walls only (the border closes the rest); a few go, to make loops.
+            if i + 1 < n && east[cell] && !dice.chance(0.12) {
+                fill(
+                    &mut grid,
+                    &Shape::wall([at(i + 1), at(j)], [at(i + 1), at(j + 1)], thickness),
+                    Cell::Occupied,
+                );
+            }
+            if j + 1 < n && north[cell] && !dice.chance(0.12) {
+                fill(
+                    &mut grid,
+                    &Shape::wall([at(i), at(j + 1)], [at(i + 1), at(j + 1)], thickness),
+                    Cell::Occupied,
+                );
+            }
+        }
+    }
+    grid
+}

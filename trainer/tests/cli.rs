@@ -1,0 +1,101 @@
+//! The `trainer` commands of the simulator and the expert, run as a user runs them.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn trainer(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_trainer")).args(args).output().unwrap()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("trainer-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A 4 m x 3 m room at 0.05 m: a one-pixel black border, white inside, origin (-1, -0.5).
+fn write_room(dir: &Path) -> PathBuf {
+    let (w, h) = (80, 60);
+    let mut pgm = format!("P2\n{w} {h}\n255\n");
+    for row in 0..h {
+        for col in 0..w {
+            let border = row == 0 || col == 0 || row == h - 1 || col == w - 1;
+            pgm.push_str(if border { "0 " } else { "255 " });
+        }
+        pgm.push('\n');
+    }
+    std::fs::write(dir.join("room.pgm"), pgm).unwrap();
+    let yaml = "image: room.pgm\nresolution: 0.05\norigin: [-1.0, -0.5, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    let path = dir.join("room.yaml");
+    std::fs::write(&path, yaml).unwrap();
+    path
+}
+
+#[test]
+fn scan_prints_1080_ranges_matching_the_room_geometry() {
+    let dir = temp_dir("scan");
+    let yaml = write_room(&dir);
+    // Free interior: x in [-0.95, 2.95), y in [-0.45, 2.45). Robot centre at (0.87, 1.0)
+    // heading +x puts the laser at (1.0, 1.0).
+    let out = trainer(&["scan", "--map", yaml.to_str().unwrap(), "--pose", "0.87,1.0,0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ranges: Vec<f64> = json["ranges"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(ranges.len(), 1080);
+    for (beam, expected) in [(540, 1.95), (180, 1.45), (900, 1.45), (0, 1.45 * 2f64.sqrt())] {
+        assert!((ranges[beam] - expected).abs() < 1e-4, "beam {beam}: {} vs {expected}", ranges[beam]);
+    }
+    // A bad pose and a bad map are errors, not output.
+    assert!(!trainer(&["scan", "--map", yaml.to_str().unwrap(), "--pose", "1,2"]).status.success());
+    let missing = trainer(&["scan", "--map", "no-such-map", "--pose", "0,0,0"]);
+    assert!(!missing.status.success() && missing.stdout.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn pairs_demos_and_expert_eval_on_a_builtin_map() {
+    let dir = temp_dir("demos");
+    let pairs = dir.join("pairs.jsonl");
+    let out = trainer(&["pairs", "--map", "simple", "--count", "5", "--out", pairs.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let parsed = trainer::sim::pairs::read(&pairs).unwrap();
+    assert_eq!(parsed.len(), 5);
+
+    let demos = dir.join("s2.rids");
+    let out = trainer(&[
+        "demos",
+        "--map",
+        "simple",
+        "--trajectories",
+        "2",
+        "--seed",
+        "3",
+        "--out",
+        demos.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let data = trainer::demos::Demonstrations::load(&demos).unwrap();
+    assert_eq!(data.trajectories(), 2);
+    assert!(data.len() > 10);
+    assert_eq!(data.observations.len(), data.len() * 38);
+    // Every action is within the expert's limits.
+    assert!(data.actions.chunks(2).all(|a| (-0.15..=0.5).contains(&a[0]) && a[1].abs() <= 1.0 + 1e-6));
+
+    let out = trainer(&["expert-eval", "--map", "simple", "--episodes", "5", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["crash"].as_f64(), Some(0.0));
+    assert_eq!(report["episodes"].as_u64(), Some(5));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bench_sim_reports_the_documented_keys() {
+    let out = trainer(&["bench", "sim", "--map", "tm1", "--seconds", "0.2", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["rays_per_sec_per_core", "steps_per_sec_per_core", "threads"] {
+        assert!(json[key].as_f64().is_some_and(|v| v > 0.0), "{key}: {json}");
+    }
+}

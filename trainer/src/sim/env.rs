@@ -402,6 +402,29 @@ mod tests {
     }
 
     #[test]
+    fn laser_noise_and_dropout_models() {
+        let start = [3.0, 2.0, 0.0];
+        let clean = {
+            let mut env = Env::new(room(), EpisodeConfig::evaluation(), 1);
+            env.reset_to(0, start, [1.0, 1.0]);
+            env.scan().to_vec()
+        };
+        let noisy_config = |noise| EpisodeConfig { noise, ..EpisodeConfig::evaluation() };
+        let mut env = Env::new(room(), noisy_config(LaserNoise { range_std: 0.05, dropout: 0.0 }), 1);
+        env.reset_to(0, start, [1.0, 1.0]);
+        let noisy = env.scan().to_vec();
+        let errors: Vec<f64> = noisy.iter().zip(&clean).map(|(a, b)| f64::from(a - b)).collect();
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        let std = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / errors.len() as f64).sqrt();
+        assert!(mean.abs() < 0.01 && (std - 0.05).abs() < 0.005, "mean {mean} std {std}");
+        let mut env = Env::new(room(), noisy_config(LaserNoise { range_std: 0.0, dropout: 0.25 }), 1);
+        env.reset_to(0, start, [1.0, 1.0]);
+        let dropped = env.scan().iter().filter(|r| r.is_nan()).count();
+        assert!((230..310).contains(&dropped), "{dropped} of 1080 dropped at p = 0.25");
+        assert_eq!(clean.iter().filter(|r| r.is_nan()).count(), 0, "off by default");
+    }
+
+    #[test]
     fn resets_are_reproducible_from_the_seed() {
         let mut a = Env::new(room(), EpisodeConfig::evaluation(), 7);
         let mut b = Env::new(room(), EpisodeConfig::evaluation(), 7);

@@ -1,0 +1,29 @@
+//! The shipped evaluation sets can be redrawn exactly and are valid episodes.
+
+use trainer::maps::builtin::BUILTINS;
+use trainer::sim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, generate, read};
+use trainer::sim::robot::collides;
+use trainer::sim::world::World;
+
+#[test]
+fn shipped_evaluation_pairs_are_reproducible_and_valid() {
+    for builtin in BUILTINS {
+        let map = builtin.load().unwrap();
+        let world = World::new(map.name.clone(), map.grid);
+        let path = format!("{}/../maps/pairs/{}.jsonl", env!("CARGO_MANIFEST_DIR"), builtin.name);
+        let shipped = read(std::path::Path::new(&path)).unwrap();
+        assert_eq!(shipped.len(), EVALUATION_PAIRS, "{}", builtin.name);
+        let redrawn = generate(&world, EVALUATION_PAIRS, EVALUATION_SEED).unwrap();
+        for (k, (a, b)) in shipped.iter().zip(&redrawn).enumerate() {
+            assert_eq!(a, b, "{} pair {k}: the shipped set differs from the sampler's", builtin.name);
+        }
+        for pair in &shipped {
+            let start = [pair.start[0], pair.start[1]];
+            assert!(
+                world.is_spawnable(start[0], start[1]) && world.is_spawnable(pair.target[0], pair.target[1])
+            );
+            assert!(world.connected(start, pair.target), "{}: {pair:?}", builtin.name);
+            assert!(!collides(world.caster(), start[0], start[1]));
+        }
+    }
+}

@@ -25,6 +25,8 @@ const BOUNDARY_NUDGE: f64 = 1e-9;
 /// Safe jumps shorter than this (in cells) are replaced by a step to the cell's exit: close to
 /// a wall the jumps shrink geometrically, and one exact step is cheaper than several tiny ones.
 const MIN_JUMP: f64 = 0.25;
+/// Rays cast together by [`LaserSpec::scan`].
+const LANES: usize = 4;
 /// Marks a blocked cell in the jump table (free cells have jumps >= 1 - sqrt 2 > -1).
 const BLOCKED: f32 = -10.0;
 
@@ -81,47 +83,97 @@ impl RayCaster {
     /// [`RayCaster::cast`] along the unit vector `direction`.
     #[inline]
     pub fn cast_along(&self, origin: [f64; 2], direction: [f64; 2], max_range: f64) -> f64 {
-        let [dx, dy] = direction;
+        let [range] = self.cast_lanes(origin, [direction], max_range);
+        range
+    }
+
+    /// Casts `N` rays from one origin together. Each ray is a chain of dependent steps (a
+    /// position gives a table load gives the next position), so one ray at a time leaves the
+    /// processor waiting on latency; advancing several independent rays in the same loop lets
+    /// their steps overlap. Results are identical to casting each ray alone.
+    #[inline]
+    pub fn cast_lanes<const N: usize>(
+        &self,
+        origin: [f64; 2],
+        directions: [[f64; 2]; N],
+        max_range: f64,
+    ) -> [f64; N] {
         let res = self.grid.resolution();
         let [ox, oy] = self.grid.origin();
-        // Work in cell units relative to the grid origin: cell (i, j) spans [i, i+1) x [j, j+1).
-        let (mut x, mut y) = ((origin[0] - ox) / res, (origin[1] - oy) / res);
-        let limit = max_range / res;
-        // Distances to the next x / y boundary per unit of travel.
-        let inv_dx = if dx != 0.0 { 1.0 / dx } else { f64::INFINITY };
-        let inv_dy = if dy != 0.0 { 1.0 / dy } else { f64::INFINITY };
-        // Padded coordinates: the grid's cell (i, j) is (i + 1, j + 1) here.
-        x += 1.0;
-        y += 1.0;
+        // Padded cell units: the grid's cell (i, j) spans [i + 1, i + 2) x [j + 1, j + 2).
+        let (x0, y0) = ((origin[0] - ox) / res + 1.0, (origin[1] - oy) / res + 1.0);
         let (pw, ph) = (self.stride as f64, (self.jump.len() / self.stride) as f64);
-        if !(x >= 0.0 && y >= 0.0 && x < pw && y < ph) {
-            return 0.0; // outside the grid, which is blocked
+        if !(x0 >= 0.0 && y0 >= 0.0 && x0 < pw && y0 < ph) {
+            return [0.0; N]; // outside the grid, which is blocked
         }
-        let mut t = 0.0f64;
-        loop {
-            // `as usize` truncates, which is floor for these non-negative coordinates
-            // (f64::floor would be a libm call on baseline x86-64, the hot spot of this loop).
-            let (i, j) = (x as usize, y as usize);
-            let jump = f64::from(self.jump[j * self.stride + i]);
-            if jump < -1.0 {
-                return (t * res).min(max_range);
+        let limit = max_range / res;
+        let mut lanes = directions.map(|[dx, dy]| Lane::new(x0, y0, dx, dy));
+        let mut out = [max_range; N];
+        let mut active = N;
+        while active > 0 {
+            for (lane, out) in lanes.iter_mut().zip(out.iter_mut()) {
+                if lane.done {
+                    continue;
+                }
+                if let Some(t) = lane.advance(&self.jump, self.stride, limit) {
+                    *out = (t * res).min(max_range);
+                    lane.done = true;
+                    active -= 1;
+                }
             }
-            let step = if jump >= MIN_JUMP {
-                jump
-            } else {
-                // Exit of the current cell along the ray.
-                let (fi, fj) = (i as f64, j as f64);
-                let tx = if dx > 0.0 { (fi + 1.0 - x) * inv_dx } else { (fi - x) * inv_dx };
-                let ty = if dy > 0.0 { (fj + 1.0 - y) * inv_dy } else { (fj - y) * inv_dy };
-                tx.abs().min(ty.abs()) + BOUNDARY_NUDGE
-            };
-            t += step;
-            if t >= limit {
-                return max_range;
-            }
-            x += step * dx;
-            y += step * dy;
         }
+        out
+    }
+}
+
+/// One ray in flight, in padded cell units.
+#[derive(Clone, Copy)]
+struct Lane {
+    x: f64,
+    y: f64,
+    dx: f64,
+    dy: f64,
+    /// Travel per unit of distance to the next x / y boundary.
+    inv_dx: f64,
+    inv_dy: f64,
+    t: f64,
+    done: bool,
+}
+
+impl Lane {
+    fn new(x: f64, y: f64, dx: f64, dy: f64) -> Self {
+        let inv = |d: f64| if d != 0.0 { 1.0 / d } else { f64::INFINITY };
+        Lane { x, y, dx, dy, inv_dx: inv(dx), inv_dy: inv(dy), t: 0.0, done: false }
+    }
+
+    /// One step; `Some(distance)` when the ray entered a blocked cell or passed `limit`.
+    #[inline(always)]
+    fn advance(&mut self, jump_table: &[f32], stride: usize, limit: f64) -> Option<f64> {
+        // `as usize` truncates, which is floor for these non-negative coordinates
+        // (f64::floor would be a libm call on baseline x86-64, the hot spot of this loop).
+        let (i, j) = (self.x as usize, self.y as usize);
+        let jump = f64::from(jump_table[j * stride + i]);
+        if jump < -1.0 {
+            return Some(self.t);
+        }
+        let step = if jump >= MIN_JUMP {
+            jump
+        } else {
+            // Exit of the current cell along the ray.
+            let (fi, fj) = (i as f64, j as f64);
+            let tx =
+                if self.dx > 0.0 { (fi + 1.0 - self.x) * self.inv_dx } else { (fi - self.x) * self.inv_dx };
+            let ty =
+                if self.dy > 0.0 { (fj + 1.0 - self.y) * self.inv_dy } else { (fj - self.y) * self.inv_dy };
+            tx.abs().min(ty.abs()) + BOUNDARY_NUDGE
+        };
+        self.t += step;
+        if self.t >= limit {
+            return Some(f64::INFINITY);
+        }
+        self.x += step * self.dx;
+        self.y += step * self.dy;
+        None
     }
 }
 
@@ -167,10 +219,23 @@ impl LaserSpec {
         let (sin_a, cos_a) = (pose[2] + self.angle_min).sin_cos();
         let (sin_inc, cos_inc) = self.angle_increment.sin_cos();
         let mut direction = [cos_a, sin_a];
-        for r in ranges.iter_mut().take(self.beams) {
-            *r = caster.cast_along(origin, direction, self.max_range) as f32;
-            let [c, s] = direction;
+        let mut next = || {
+            let d = direction;
+            let [c, s] = d;
             direction = [c * cos_inc - s * sin_inc, s * cos_inc + c * sin_inc];
+            d
+        };
+        let beams = self.beams.min(ranges.len());
+        let ranges = &mut ranges[..beams];
+        let mut chunks = ranges.chunks_exact_mut(LANES);
+        for chunk in &mut chunks {
+            let directions: [[f64; 2]; LANES] = std::array::from_fn(|_| next());
+            for (r, range) in chunk.iter_mut().zip(caster.cast_lanes(origin, directions, self.max_range)) {
+                *r = range as f32;
+            }
+        }
+        for r in chunks.into_remainder() {
+            *r = caster.cast_along(origin, next(), self.max_range) as f32;
         }
     }
 }

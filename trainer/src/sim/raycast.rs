@@ -9,7 +9,8 @@
 //!   cell instead (Amanatides & Woo 1987), testing each cell it enters.
 //!
 //! The range returned is therefore the distance at which the ray enters the first blocked cell
-//! (to ~1e-9 m), and no beam ever passes through a blocked cell. In open space the cost grows
+//! (to ~1e-9 m), and no beam ever passes through a blocked cell. A scan advances four rays in
+//! the same loop ([`RayCaster::cast_lanes`]) so that their dependent loads overlap. In open space the cost grows
 //! with the logarithm of the free distance rather than linearly, as in range_libc's ray
 //! marching, but without its approximation. The other methods, and why this one was chosen
 //! over them, are in the README: plain Bresenham/DDA costs one step per cell (200 steps for a

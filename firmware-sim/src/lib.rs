@@ -3,10 +3,12 @@
 //! - [`infer`]: the `infer` command, JSON lines of scans and targets in, actions out;
 //! - [`synthetic`]: random rooms with walls, boxes and pillars, ray-cast analytically, as
 //!   realistic observations for checking the int8 path until the simulator records real ones;
-//! - [`compare`]: the accuracy of one weights file against another on such observations.
+//! - [`compare`]: the accuracy of one weights file against another on such observations;
+//! - [`pil`]: the Cortex-M4F image run in QEMU (processor-in-the-loop), against its budgets.
 
 pub mod compare;
 pub mod infer;
+pub mod pil;
 pub mod synthetic;
 
 use std::fmt;

@@ -1,7 +1,7 @@
 //! `firmware-sim`: command-line front end.
 
 use clap::{Parser, Subcommand};
-use firmware_sim::{WeightsFile, compare, infer, synthetic};
+use firmware_sim::{WeightsFile, compare, infer, pil, synthetic};
 use std::io;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -44,6 +44,52 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Processor in the loop: build the Cortex-M4F image (firmware/pil) with the int8 and the
+    /// f32 weights, run both in qemu-system-arm (mps2-an386), check the int8 outputs are
+    /// bit-identical to the host's, and report instructions per stage, flash and RAM. Exits
+    /// non-zero when the int8 image is not bit-exact or over a budget (1.5 M instructions per
+    /// step, 512 KiB flash, 64 KiB RAM). Needs scripts/install-cortex-m-toolchain.sh.
+    Pil {
+        /// int8 weights file.
+        #[arg(long, default_value = "weights/example-random-int8.postcard")]
+        weights: PathBuf,
+        /// f32 weights file, measured too.
+        #[arg(long, default_value = "weights/example-random-f32.postcard")]
+        f32_weights: PathBuf,
+        /// Embedded synthetic scans.
+        #[arg(long, default_value_t = 8)]
+        samples: usize,
+        /// Seed of the scans.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn print_pil(report: &pil::PilReport) {
+    for (name, image) in [("int8", &report.int8), ("f32", &report.f32)] {
+        let s = &image.stages;
+        println!(
+            "{name}: {} instructions per step (observe {}, layers {:?}); decode at boot {}; bit-exact {}",
+            s.total, s.observe, s.layers, image.decode_instructions, image.bit_exact
+        );
+        println!(
+            "{name}: flash {} bytes (code + weights), RAM {} bytes ({} of them stack)",
+            image.flash_bytes, image.ram_bytes, image.stack_bytes
+        );
+    }
+    println!(
+        "budgets (int8): {} / {} instructions, {} / {} flash bytes, {} / {} RAM bytes: {}",
+        report.instructions_per_step_int8,
+        pil::STEP_INSTRUCTION_BUDGET,
+        report.flash_bytes,
+        pil::FLASH_BUDGET,
+        report.ram_bytes,
+        pil::RAM_BUDGET,
+        if report.within_budget { "met" } else { "NOT MET" }
+    );
 }
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
@@ -74,6 +120,17 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         s.mean_abs, s.mean_percent_of_range, s.max_abs, s.max_percent_of_range
                     );
                 }
+            }
+        }
+        Command::Pil { weights, f32_weights, samples, seed, json } => {
+            let report = pil::run(&pil::PilSetup::default_for_repo(), &weights, &f32_weights, samples, seed)?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                print_pil(&report);
+            }
+            if !report.within_budget {
+                return Err("the int8 image is not bit-exact or over a budget".into());
             }
         }
     }

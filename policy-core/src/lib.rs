@@ -19,7 +19,8 @@
 //! (2) bounded memory and time known at compile time, (3) bit-identical int8 results on every
 //! target, (4) speed.
 #![no_std]
-#![forbid(unsafe_code)]
+// Unsafe code is denied everywhere but in the three DSP instructions of `quant::dot`.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod crc32;

@@ -122,10 +122,12 @@ fn activate(activation: Activation, x: f32) -> f32 {
 }
 
 /// f32 forward pass: `input` (already checked) -> the output layer's tanh values in [-1, 1].
+/// `on_layer(l)` runs when layer l is done (for per-stage timing on the controller).
 pub(crate) fn forward_f32<const WIDTH: usize>(
     model: &Model<'_>,
     input: &[f32],
     buffers: &mut [[f32; WIDTH]; 2],
+    on_layer: &mut impl FnMut(usize),
 ) -> [f32; ACTIONS] {
     let header = model.header();
     let [front, back] = buffers;
@@ -147,6 +149,7 @@ pub(crate) fn forward_f32<const WIDTH: usize>(
         for ((y, row), b) in y.iter_mut().zip(rows).zip(bias) {
             *y = activate(activation, dot_f32(row, x) + f32::from_le_bytes(*b));
         }
+        on_layer(index);
         core::mem::swap(&mut src, &mut dst);
         width = outputs;
     }

@@ -73,10 +73,23 @@ impl<'a> Policy<'a> {
         observation: &[f32],
         workspace: &mut Workspace<WIDTH>,
     ) -> Result<[f32; 2], InferError> {
+        self.raw_output_probed(observation, workspace, |_| {})
+    }
+
+    /// [`Policy::raw_output`], calling `on_layer(l)` as soon as layer l is computed (layer 0
+    /// includes the quantisation of the input): a hook for per-layer timing on the target.
+    pub fn raw_output_probed<const WIDTH: usize>(
+        &self,
+        observation: &[f32],
+        workspace: &mut Workspace<WIDTH>,
+        mut on_layer: impl FnMut(usize),
+    ) -> Result<[f32; 2], InferError> {
         check_input::<WIDTH>(&self.model, observation)?;
         let out = match self.model.header().numeric {
-            NumericKind::F32 => forward_f32(&self.model, observation, &mut workspace.real),
-            NumericKind::Int8 => forward_int8(&self.model, observation, &mut workspace.quantised),
+            NumericKind::F32 => forward_f32(&self.model, observation, &mut workspace.real, &mut on_layer),
+            NumericKind::Int8 => {
+                forward_int8(&self.model, observation, &mut workspace.quantised, &mut on_layer)
+            }
         };
         if out.iter().all(|t| t.is_finite()) { Ok(out) } else { Err(InferError::NonFiniteOutput) }
     }
@@ -87,7 +100,17 @@ impl<'a> Policy<'a> {
         observation: &[f32],
         workspace: &mut Workspace<WIDTH>,
     ) -> Result<Action, InferError> {
-        let [tv, tw] = self.raw_output(observation, workspace)?;
+        self.act_probed(observation, workspace, |_| {})
+    }
+
+    /// [`Policy::act`] with the per-layer hook of [`Policy::raw_output_probed`].
+    pub fn act_probed<const WIDTH: usize>(
+        &self,
+        observation: &[f32],
+        workspace: &mut Workspace<WIDTH>,
+        on_layer: impl FnMut(usize),
+    ) -> Result<Action, InferError> {
+        let [tv, tw] = self.raw_output_probed(observation, workspace, on_layer)?;
         let [rv, rw] = &self.model.header().actions;
         Ok(Action { v: rv.denormalise(tv), omega: rw.denormalise(tw) })
     }

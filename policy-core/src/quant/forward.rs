@@ -14,8 +14,7 @@ fn accumulators<'l>(layer: &'l LayerRecord<'_>, x: &'l [i8]) -> impl Iterator<It
     let (bias, _) = layer.bias.as_chunks::<4>();
     let (requant, _) = layer.requant.as_chunks::<{ Requant::BYTES }>();
     rows.zip(bias).zip(requant).map(move |((row, b), r)| {
-        let dot =
-            row.iter().zip(x).fold(0i32, |acc, (&w, &x)| acc.wrapping_add(i32::from(w as i8) * i32::from(x)));
+        let dot = super::dot::dot_i8(row, x);
         // Validated at decode; a zero multiplier (an all-zero channel) is the fallback.
         let r = Requant::from_bytes(r).unwrap_or(Requant { multiplier: 0, shift: 0 });
         (i32::from_le_bytes(*b).saturating_add(dot), r)
@@ -33,10 +32,12 @@ fn q15_to_int8(t: i32) -> i8 {
 }
 
 /// int8 forward pass: `input` (already checked) -> the output layer's tanh values in [-1, 1].
+/// `on_layer(l)` runs when layer l is done (for per-stage timing on the controller).
 pub(crate) fn forward_int8<const WIDTH: usize>(
     model: &Model<'_>,
     input: &[f32],
     buffers: &mut [[i8; WIDTH]; 2],
+    on_layer: &mut impl FnMut(usize),
 ) -> [f32; ACTIONS] {
     let header = model.header();
     let [front, back] = buffers;
@@ -63,6 +64,7 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
                 };
             }
         }
+        on_layer(index);
         core::mem::swap(&mut src, &mut dst);
         width = outputs;
     }

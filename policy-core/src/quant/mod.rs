@@ -19,6 +19,7 @@
 //! output feeds the motors, and the goal is a mean error below 0.5% of each output's
 //! range; an int8-indexed table alone quantises the last pre-activation to 1/32 of its range.
 
+mod dot;
 mod forward;
 mod quantize;
 pub mod tanh;

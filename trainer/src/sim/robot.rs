@@ -95,11 +95,18 @@ pub struct Motion {
 /// overlaps an obstacle is refused, the robot stays where it was and is stalled for the rest
 /// of the period (the same command from the same pose would be refused again).
 pub fn drive(caster: &RayCaster, pose: Pose, v: f64, omega: f64) -> Motion {
+    drive_for(caster, pose, v, omega, PERIOD, SUBSTEPS)
+}
+
+/// [`drive`] for `duration` seconds in `substeps` arcs (the SIL harness moves its virtual
+/// Kobuki every 20 ms, one sub-step each).
+pub fn drive_for(caster: &RayCaster, pose: Pose, v: f64, omega: f64, duration: f64, substeps: usize) -> Motion {
     let (v, omega) = clamp_command(v, omega);
-    let dt = PERIOD / SUBSTEPS as f64;
+    let substeps = substeps.max(1);
+    let dt = duration / substeps as f64;
     let mut current = pose;
     let mut distance = 0.0;
-    for _ in 0..SUBSTEPS {
+    for _ in 0..substeps {
         let next = integrate_arc(current, v, omega, dt);
         if collides(caster, next[0], next[1]) {
             return Motion { pose: current, stalled: true, distance };

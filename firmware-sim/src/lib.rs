@@ -9,6 +9,7 @@
 pub mod compare;
 pub mod infer;
 pub mod pil;
+pub mod sil;
 pub mod synthetic;
 
 use std::fmt;

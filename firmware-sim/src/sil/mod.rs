@@ -3,3 +3,4 @@
 
 pub mod hokuyo;
 pub mod kobuki;
+pub mod link;

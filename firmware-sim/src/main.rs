@@ -1,6 +1,9 @@
 //! `firmware-sim`: command-line front end.
 
 use clap::{Parser, Subcommand};
+use firmware_sim::sil::link::Faults;
+use firmware_sim::sil::report;
+use firmware_sim::sil::run::SilConfig;
 use firmware_sim::{WeightsFile, compare, infer, pil, synthetic};
 use std::io;
 use std::path::PathBuf;
@@ -41,6 +44,34 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Software in the loop: closed-loop episodes of the policy-core controller against a
+    /// virtual Kobuki and a virtual Hokuyo in the simulator, over in-memory byte links, on the
+    /// fixed evaluation pairs of each map. Prints success / timeout / crash per map, the
+    /// per-cycle compute time against the 200 ms period, deadline misses and safety stops.
+    Run {
+        /// Weights file.
+        #[arg(long)]
+        weights: PathBuf,
+        /// Maps (built-in names or YAML files), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
+        maps: Vec<String>,
+        /// Episodes per map (the first N evaluation pairs).
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+        /// Link faults, e.g. corrupt=0.001,drop=0.001,latency=5,jitter=3 (probabilities per
+        /// byte, milliseconds).
+        #[arg(long, default_value = "")]
+        faults: String,
+        /// Seed of the fault randomness.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Exit non-zero when the 99th-percentile cycle compute time exceeds this, ms.
+        #[arg(long)]
+        budget_ms: Option<f64>,
+        /// Print JSON.
         #[arg(long)]
         json: bool,
     },
@@ -120,6 +151,41 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         s.mean_abs, s.mean_percent_of_range, s.max_abs, s.max_percent_of_range
                     );
                 }
+            }
+        }
+        Command::Run { weights, maps, episodes, faults, seed, budget_ms, json } => {
+            let file = WeightsFile::read(&weights)?;
+            let faults = Faults::parse(&faults)?;
+            let r = report::run(&file.policy()?, &maps, episodes, SilConfig { faults, seed })?;
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                for (name, m) in r.maps.iter().chain([(&"overall".to_string(), &r.overall)]) {
+                    println!(
+                        "{name:>10}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%",
+                        m.episodes,
+                        100.0 * m.success,
+                        100.0 * m.timeout,
+                        100.0 * m.crash
+                    );
+                }
+                let t = &r.timing;
+                println!(
+                    "cycle compute time over {} cycles: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms (period 200 ms, {} deadline misses)",
+                    t.cycles, t.p50_ms, t.p99_ms, t.max_ms, t.deadline_misses
+                );
+                println!(
+                    "safety stops {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
+                    r.safety_stops, r.unsafe_episodes, r.corrupted_bytes, r.dropped_bytes, r.rejected_base_bytes, r.rejected_scans
+                );
+            }
+            if r.unsafe_episodes > 0 {
+                return Err("the base moved while a safety stop held".into());
+            }
+            if let Some(budget) = budget_ms
+                && r.timing.p99_ms > budget
+            {
+                return Err(format!("p99 cycle time {:.3} ms exceeds the budget of {budget} ms", r.timing.p99_ms).into());
             }
         }
         Command::Pil { weights, f32_weights, samples, seed, json } => {

@@ -44,7 +44,9 @@ struct Streaming {
     cluster: usize,
     skip: u64,
     remaining: Option<u32>,
-    echo: [u8; 13],
+    /// The command line as received (`MD` and 13 digits); scan messages echo it with the
+    /// last two digits replaced by the scans still to come (spec §5.3).
+    echo: [u8; 15],
     next_ms: u64,
 }
 
@@ -99,8 +101,8 @@ impl VirtualHokuyo {
             }
             Some(b"MD") => match (digits(2..6), digits(6..10), digits(10..12), digits(12..13), digits(13..15)) {
                 (Some(start), Some(end), Some(cluster), Some(skip), Some(scans)) if start <= end && end < STEPS => {
-                    let mut echo = [b'0'; 13];
-                    echo.copy_from_slice(&line[..13]);
+                    let mut echo = [b'0'; 15];
+                    echo.copy_from_slice(&line[..15]);
                     self.reply(line, b"00");
                     self.laser_on = true;
                     self.streaming = Some(Streaming {
@@ -142,8 +144,8 @@ impl VirtualHokuyo {
     /// One MD data message: echo with the remaining-scans digits, status 99, timestamp, data.
     fn scan_message(&mut self, s: &Streaming, remaining: u32, time_ms: u64, caster: &RayCaster, pose: Pose) {
         let mut echo = s.echo;
-        echo[11] = b'0' + (remaining / 10 % 10) as u8;
-        echo[12] = b'0' + (remaining % 10) as u8;
+        echo[13] = b'0' + (remaining / 10 % 10) as u8;
+        echo[14] = b'0' + (remaining % 10) as u8;
         self.output.extend_from_slice(&echo);
         self.output.push(b'\n');
         push_line(b"99", &mut self.output);

@@ -4,3 +4,5 @@
 pub mod hokuyo;
 pub mod kobuki;
 pub mod link;
+pub mod report;
+pub mod run;

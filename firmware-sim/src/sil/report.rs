@@ -1,0 +1,129 @@
+//! `firmware-sim run`: SIL episodes on the evaluation pairs of a set of maps, summarised.
+
+use super::run::{SilConfig, SilEpisode, run_episode};
+use policy_core::Policy;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use trainer::maps::resolve_map;
+use trainer::sim::env::Outcome;
+use trainer::sim::pairs::{self, EVALUATION_PAIRS, EVALUATION_SEED, Pair};
+use trainer::sim::world::World;
+
+/// Results on one map (or overall).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct MapResult {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Fractions of 1.
+    pub success: f64,
+    /// Fractions of 1.
+    pub timeout: f64,
+    /// Fractions of 1.
+    pub crash: f64,
+}
+
+/// Timing of the control cycles against the 200 ms period.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Timing {
+    /// Cycles measured.
+    pub cycles: usize,
+    /// Median compute time, ms.
+    pub p50_ms: f64,
+    /// 99th percentile, ms.
+    pub p99_ms: f64,
+    /// Longest, ms.
+    pub max_ms: f64,
+    /// Cycles longer than the period.
+    pub deadline_misses: usize,
+}
+
+/// The whole run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SilReport {
+    /// All maps together.
+    pub overall: MapResult,
+    /// Per map.
+    pub maps: BTreeMap<String, MapResult>,
+    /// Control-cycle compute time.
+    pub timing: Timing,
+    /// Control cycles that ended in a safety stop.
+    pub safety_stops: u64,
+    /// Episodes in which the base moved while a stop held (must be 0).
+    pub unsafe_episodes: usize,
+    /// Bytes the links corrupted and dropped.
+    pub corrupted_bytes: u64,
+    /// Bytes the links dropped.
+    pub dropped_bytes: u64,
+    /// Base bytes the controller discarded (bad checksums, garbage).
+    pub rejected_base_bytes: u64,
+    /// Scans the controller rejected.
+    pub rejected_scans: u64,
+}
+
+fn summarise(episodes: &[SilEpisode]) -> MapResult {
+    let n = episodes.len().max(1) as f64;
+    let count = |o: Outcome| episodes.iter().filter(|e| e.outcome == o).count() as f64 / n;
+    MapResult {
+        episodes: episodes.len(),
+        success: count(Outcome::Success),
+        timeout: count(Outcome::Timeout),
+        crash: count(Outcome::Crash),
+    }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0.0)
+}
+
+/// The evaluation pairs of a map: the shipped set for a built-in map, otherwise drawn with
+/// the evaluation seed.
+pub fn evaluation_pairs(name: &str, world: &World) -> Result<Vec<Pair>, Box<dyn std::error::Error>> {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs").join(format!("{name}.jsonl"));
+    if trainer::maps::builtin::find(name).is_some() && shipped.exists() {
+        Ok(pairs::read(&shipped)?)
+    } else {
+        Ok(pairs::generate(world, EVALUATION_PAIRS, EVALUATION_SEED)?)
+    }
+}
+
+/// Runs `episodes` pairs per map.
+pub fn run(
+    policy: &Policy<'_>,
+    maps: &[String],
+    episodes: usize,
+    config: SilConfig,
+) -> Result<SilReport, Box<dyn std::error::Error>> {
+    let mut report = SilReport::default();
+    let mut all = Vec::new();
+    for name in maps {
+        let map = resolve_map(name)?;
+        let world = World::new(map.name.clone(), map.grid);
+        let pairs = evaluation_pairs(name, &world)?;
+        let results: Vec<SilEpisode> = pairs
+            .iter()
+            .take(episodes)
+            .enumerate()
+            .map(|(k, &pair)| run_episode(policy, &world, pair, SilConfig { seed: config.seed.wrapping_add(k as u64), ..config }))
+            .collect();
+        report.maps.insert(name.clone(), summarise(&results));
+        all.extend(results);
+    }
+    report.overall = summarise(&all);
+    let mut times: Vec<f64> = all.iter().flat_map(|e| e.cycle_times_us.iter().map(|t| t / 1000.0)).collect();
+    times.sort_by(f64::total_cmp);
+    report.timing = Timing {
+        cycles: times.len(),
+        p50_ms: percentile(&times, 0.5),
+        p99_ms: percentile(&times, 0.99),
+        max_ms: times.last().copied().unwrap_or(0.0),
+        deadline_misses: times.iter().filter(|&&t| t > policy_core::controller::PERIOD_MS as f64).count(),
+    };
+    report.safety_stops = all.iter().map(|e| u64::from(e.safety_stops)).sum();
+    report.unsafe_episodes = all.iter().filter(|e| e.moved_while_stopped).count();
+    report.corrupted_bytes = all.iter().map(|e| e.links.corrupted).sum();
+    report.dropped_bytes = all.iter().map(|e| e.links.dropped).sum();
+    report.rejected_base_bytes = all.iter().map(|e| u64::from(e.dropped_base_bytes)).sum();
+    report.rejected_scans = all.iter().map(|e| u64::from(e.rejected_scans)).sum();
+    Ok(report)
+}

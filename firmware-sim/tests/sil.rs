@@ -1,0 +1,101 @@
+//! Closed-loop SIL episodes: the policy-core controller drives the virtual Kobuki to targets
+//! through the Kobuki and SCIP 2.0 byte protocols, with and without link faults.
+
+use firmware_sim::sil::link::Faults;
+use firmware_sim::sil::run::{SilConfig, run_episode};
+use policy_core::Policy;
+use policy_core::obs::ObsConfig;
+use policy_core::weights::{Activation, NumericKind, Provenance};
+use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
+use trainer::params::{Dense, MlpParams};
+use trainer::sim::env::Outcome;
+use trainer::sim::grid::{Cell, Grid};
+use trainer::sim::pairs::Pair;
+use trainer::sim::world::World;
+
+/// A hand-made "go to the target" network on the paper's inputs: hidden unit 0 reads the
+/// bearing (input 36), unit 1 the distance (input 37); omega = tanh(2 tanh(3 bearing)),
+/// v from 0.3 m/s far away down to about 0.05 m/s at the target.
+fn homing_policy() -> Vec<u8> {
+    let mut w0 = vec![0.0f32; 2 * 38];
+    w0[36] = 3.0;
+    w0[38 + 37] = 1.0;
+    let layers = vec![
+        Dense { inputs: 38, weights: w0, bias: vec![0.0, 0.0] },
+        // Output 0 (v): tanh(-1.375 h1 - 0.424); output 1 (omega): tanh(2 h0).
+        Dense { inputs: 2, weights: vec![0.0, -1.375, 2.0, 0.0], bias: vec![-0.424, 0.0] },
+    ];
+    let spec = ExportSpec {
+        numeric: NumericKind::F32,
+        hidden_activation: Activation::Tanh,
+        observation: ObsConfig::PAPER,
+        actions: SEED_RL_ACTIONS,
+        provenance: Provenance { model: "homing", recipe: "hand-made", iterations: 0, seed: 0, git_commit: "unknown" },
+        calibration: &[],
+    };
+    export(&MlpParams { layers }, &spec).unwrap()
+}
+
+/// An 8 m x 8 m room with a border wall.
+fn room() -> World {
+    let mut grid = Grid::free(160, 160, 0.05, [0.0, 0.0]);
+    for k in 0..160 {
+        for (i, j) in [(k, 0), (k, 159), (0, k), (159, k)] {
+            grid.set(i, j, Cell::Occupied);
+        }
+    }
+    World::new("room", grid)
+}
+
+const PAIRS: [Pair; 3] = [
+    Pair { start: [1.5, 1.5, 0.0], target: [6.0, 5.0] },
+    Pair { start: [6.0, 2.0, 2.5], target: [2.0, 6.5] },
+    Pair { start: [4.0, 4.0, -1.0], target: [4.5, 1.0] },
+];
+
+#[test]
+fn the_controller_drives_the_virtual_base_to_its_targets() {
+    let bytes = homing_policy();
+    let policy = Policy::from_bytes(&bytes).unwrap();
+    let world = room();
+    for pair in PAIRS {
+        let episode = run_episode(&policy, &world, pair, SilConfig::default());
+        assert_eq!(episode.outcome, Outcome::Success, "{pair:?}: {} cycles", episode.cycles);
+        assert_eq!(episode.rejected_scans, 0);
+        assert_eq!(episode.dropped_base_bytes, 0);
+        assert!(!episode.moved_while_stopped);
+        // The straight-line distance at 0.05-0.3 m/s: well within the 5-minute limit.
+        assert!(episode.cycles < 600, "{} cycles", episode.cycles);
+    }
+}
+
+#[test]
+fn corrupted_and_lossy_links_are_survived_safely() {
+    let bytes = homing_policy();
+    let policy = Policy::from_bytes(&bytes).unwrap();
+    let world = room();
+    let faults = Faults::parse("corrupt=0.0005,drop=0.0005,latency=4,jitter=6").unwrap();
+    let mut rejected = 0;
+    for (k, pair) in PAIRS.into_iter().enumerate() {
+        let episode = run_episode(&policy, &world, pair, SilConfig { faults, seed: k as u64 });
+        assert_ne!(episode.outcome, Outcome::Crash, "{pair:?}");
+        assert!(!episode.moved_while_stopped);
+        assert!(episode.links.corrupted > 0 && episode.links.dropped > 0);
+        rejected += episode.dropped_base_bytes + episode.rejected_scans;
+    }
+    assert!(rejected > 0, "corrupted packets and scans are rejected, not acted on");
+}
+
+#[test]
+fn silent_links_stop_the_robot() {
+    let bytes = homing_policy();
+    let policy = Policy::from_bytes(&bytes).unwrap();
+    // Every byte on every link lost: no scan and no feedback, so the supervisor must hold the
+    // robot still for the whole episode.
+    let faults = Faults::parse("drop=1").unwrap();
+    let episode = run_episode(&policy, &room(), PAIRS[0], SilConfig { faults, seed: 1 });
+    assert_eq!(episode.outcome, Outcome::Timeout);
+    assert_eq!(episode.safety_stops, episode.cycles);
+    let [x, y] = episode.path.last().copied().unwrap();
+    assert_eq!([x, y], [1.5, 1.5], "the base never moved");
+}

@@ -11,6 +11,7 @@ pub mod infer;
 pub mod pil;
 pub mod sil;
 pub mod synthetic;
+pub mod tools;
 
 use std::fmt;
 use std::path::Path;

@@ -4,8 +4,9 @@ use clap::{Parser, Subcommand};
 use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::SilConfig;
-use firmware_sim::{WeightsFile, compare, infer, pil, synthetic};
+use firmware_sim::{WeightsFile, compare, infer, pil, synthetic, tools};
 use std::io;
+use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -75,6 +76,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Kobuki serial protocol tools.
+    #[command(subcommand)]
+    Kobuki(KobukiCommand),
+    /// Hokuyo SCIP 2.0 tools.
+    #[command(subcommand)]
+    Scip(ScipCommand),
     /// Processor in the loop: build the Cortex-M4F image (firmware/pil) with the int8 and the
     /// f32 weights, run both in qemu-system-arm (mps2-an386), check the int8 outputs are
     /// bit-identical to the host's, and report instructions per stage, flash and RAM. Exits
@@ -97,6 +104,42 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Subcommand)]
+enum KobukiCommand {
+    /// Print the base control packet for (v, omega) as hex, converted as the reference
+    /// driver's DiffDrive::velocityCommands does.
+    Encode {
+        /// Linear velocity, m/s.
+        #[arg(long, allow_hyphen_values = true)]
+        v: f64,
+        /// Angular velocity, rad/s (counter-clockwise positive).
+        #[arg(long, allow_hyphen_values = true)]
+        w: f64,
+    },
+    /// Decode a robot-to-host byte stream from stdin (hex with any whitespace, or raw bytes
+    /// with --raw): one JSON line per packet with every decoded field, and one per discarded
+    /// byte run.
+    Decode {
+        /// Read raw bytes instead of hex.
+        #[arg(long)]
+        raw: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum ScipCommand {
+    /// Decode SCIP 2.0 replies from stdin (raw bytes): JSON with the timestamp and ranges in
+    /// metres (null for invalid readings, "inf" for no return) for every scan, and the status
+    /// of every other reply.
+    Decode,
+}
+
+fn stdin_bytes() -> Result<Vec<u8>, std::io::Error> {
+    let mut bytes = Vec::new();
+    io::stdin().lock().read_to_end(&mut bytes)?;
+    Ok(bytes)
 }
 
 fn print_pil(report: &pil::PilReport) {
@@ -176,7 +219,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 );
                 println!(
                     "safety stops {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
-                    r.safety_stops, r.unsafe_episodes, r.corrupted_bytes, r.dropped_bytes, r.rejected_base_bytes, r.rejected_scans
+                    r.safety_stops,
+                    r.unsafe_episodes,
+                    r.corrupted_bytes,
+                    r.dropped_bytes,
+                    r.rejected_base_bytes,
+                    r.rejected_scans
                 );
             }
             if r.unsafe_episodes > 0 {
@@ -185,7 +233,28 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if let Some(budget) = budget_ms
                 && r.timing.p99_ms > budget
             {
-                return Err(format!("p99 cycle time {:.3} ms exceeds the budget of {budget} ms", r.timing.p99_ms).into());
+                return Err(format!(
+                    "p99 cycle time {:.3} ms exceeds the budget of {budget} ms",
+                    r.timing.p99_ms
+                )
+                .into());
+            }
+        }
+        Command::Kobuki(KobukiCommand::Encode { v, w }) => {
+            let (control, bytes) = tools::kobuki_encode(v, w);
+            println!("{}", tools::hex(&bytes));
+            eprintln!("speed {} mm/s, radius {} mm", control.speed, control.radius);
+        }
+        Command::Kobuki(KobukiCommand::Decode { raw }) => {
+            let input = stdin_bytes()?;
+            let bytes = if raw { input } else { tools::parse_hex(&String::from_utf8_lossy(&input))? };
+            for value in tools::kobuki_decode(&bytes) {
+                println!("{value}");
+            }
+        }
+        Command::Scip(ScipCommand::Decode) => {
+            for value in tools::scip_decode(&stdin_bytes()?) {
+                println!("{value}");
             }
         }
         Command::Pil { weights, f32_weights, samples, seed, json } => {

@@ -30,7 +30,13 @@ fn homing_policy() -> Vec<u8> {
         hidden_activation: Activation::Tanh,
         observation: ObsConfig::PAPER,
         actions: SEED_RL_ACTIONS,
-        provenance: Provenance { model: "homing", recipe: "hand-made", iterations: 0, seed: 0, git_commit: "unknown" },
+        provenance: Provenance {
+            model: "homing",
+            recipe: "hand-made",
+            iterations: 0,
+            seed: 0,
+            git_commit: "unknown",
+        },
         calibration: &[],
     };
     export(&MlpParams { layers }, &spec).unwrap()

@@ -99,25 +99,29 @@ impl VirtualHokuyo {
                 self.streaming = None;
                 self.reply(line, b"00");
             }
-            Some(b"MD") => match (digits(2..6), digits(6..10), digits(10..12), digits(12..13), digits(13..15)) {
-                (Some(start), Some(end), Some(cluster), Some(skip), Some(scans)) if start <= end && end < STEPS => {
-                    let mut echo = [b'0'; 15];
-                    echo.copy_from_slice(&line[..15]);
-                    self.reply(line, b"00");
-                    self.laser_on = true;
-                    self.streaming = Some(Streaming {
-                        start,
-                        end,
-                        cluster: cluster.max(1),
-                        skip: skip as u64,
-                        remaining: (scans > 0).then_some(scans as u32),
-                        echo,
-                        next_ms: now_ms,
-                    });
+            Some(b"MD") => {
+                match (digits(2..6), digits(6..10), digits(10..12), digits(12..13), digits(13..15)) {
+                    (Some(start), Some(end), Some(cluster), Some(skip), Some(scans))
+                        if start <= end && end < STEPS =>
+                    {
+                        let mut echo = [b'0'; 15];
+                        echo.copy_from_slice(&line[..15]);
+                        self.reply(line, b"00");
+                        self.laser_on = true;
+                        self.streaming = Some(Streaming {
+                            start,
+                            end,
+                            cluster: cluster.max(1),
+                            skip: skip as u64,
+                            remaining: (scans > 0).then_some(scans as u32),
+                            echo,
+                            next_ms: now_ms,
+                        });
+                    }
+                    (Some(_), Some(_), Some(_), Some(_), Some(_)) => self.reply(line, b"04"),
+                    _ => self.reply(line, b"01"),
                 }
-                (Some(_), Some(_), Some(_), Some(_), Some(_)) => self.reply(line, b"04"),
-                _ => self.reply(line, b"01"),
-            },
+            }
             _ => self.reply(line, b"0E"),
         }
     }

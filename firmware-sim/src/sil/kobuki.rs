@@ -75,9 +75,11 @@ impl VirtualKobuki {
         }
     }
 
-    /// Moves for every 20 ms period due by `now_ms`, emitting one feedback packet each.
+    /// For every 20 ms period starting by `now_ms`: reports the state at its start (one
+    /// feedback packet), then moves through it with the command in force.
     pub fn advance(&mut self, now_ms: u64, caster: &RayCaster) {
         while self.next_feedback_ms <= now_ms {
+            self.feedback(self.next_feedback_ms);
             let wheels = wheel_speeds(self.command.0, self.command.1);
             let (v, omega) = body_velocity(wheels);
             let dt = FEEDBACK_PERIOD_MS as f64 / 1000.0;
@@ -89,7 +91,6 @@ impl VirtualKobuki {
                 self.encoders.0 += wheels.0 / 1000.0 * dt * TICKS_PER_METRE;
                 self.encoders.1 += wheels.1 / 1000.0 * dt * TICKS_PER_METRE;
             }
-            self.feedback(self.next_feedback_ms);
             self.next_feedback_ms += FEEDBACK_PERIOD_MS;
         }
     }
@@ -140,13 +141,14 @@ mod tests {
         let mut base = VirtualKobuki::new([0.0, 0.0, 0.0]);
         base.command = (100, 0); // 0.1 m/s straight
         base.advance(20, &caster);
-        // Two packets (t = 0 and t = 20 ms), 21 bytes each: AA 55 11 01 0F <15 data> checksum.
+        // Two packets (t = 0 and t = 20 ms), 21 bytes each: AA 55 11 01 0F <15 data> checksum;
+        // the second reports the first period's motion.
         assert_eq!(base.output.len(), 42);
         let second = &base.output[21..];
         assert_eq!(&second[..5], &[0xAA, 0x55, 0x11, 0x01, 0x0F]);
         assert_eq!(&second[5..7], &[20, 0], "timestamp 20 ms");
-        // 2 periods of 2 mm each = 4 mm = 46.9 ticks on both wheels.
-        assert_eq!(u16::from_le_bytes([second[10], second[11]]), 46);
+        // One period of 2 mm = 23.4 ticks on both wheels.
+        assert_eq!(u16::from_le_bytes([second[10], second[11]]), 23);
         assert_eq!(second.iter().skip(2).fold(0, |a, &b| a ^ b), 0, "checksum");
     }
 }

@@ -68,12 +68,19 @@ pub struct Link {
 impl Link {
     /// A link with `faults`, randomness from `seed`.
     pub fn new(faults: Faults, seed: u64) -> Self {
-        Link { faults, rng: ChaCha8Rng::seed_from_u64(seed), queue: VecDeque::new(), last_delivery: 0, stats: LinkStats::default() }
+        Link {
+            faults,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            queue: VecDeque::new(),
+            last_delivery: 0,
+            stats: LinkStats::default(),
+        }
     }
 
     /// Writes `bytes` at `now_ms`.
     pub fn send(&mut self, bytes: &[u8], now_ms: u64) {
-        let jitter = if self.faults.jitter_ms > 0 { self.rng.random_range(0..=self.faults.jitter_ms) } else { 0 };
+        let jitter =
+            if self.faults.jitter_ms > 0 { self.rng.random_range(0..=self.faults.jitter_ms) } else { 0 };
         // A later write never overtakes an earlier one: serial lines keep order.
         let at = (now_ms + self.faults.latency_ms + jitter).max(self.last_delivery);
         self.last_delivery = at;

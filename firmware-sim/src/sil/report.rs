@@ -104,7 +104,14 @@ pub fn run(
             .iter()
             .take(episodes)
             .enumerate()
-            .map(|(k, &pair)| run_episode(policy, &world, pair, SilConfig { seed: config.seed.wrapping_add(k as u64), ..config }))
+            .map(|(k, &pair)| {
+                run_episode(
+                    policy,
+                    &world,
+                    pair,
+                    SilConfig { seed: config.seed.wrapping_add(k as u64), ..config },
+                )
+            })
             .collect();
         report.maps.insert(name.clone(), summarise(&results));
         all.extend(results);

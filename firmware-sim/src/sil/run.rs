@@ -81,7 +81,8 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
     // The goal in the odometry frame, whose origin is the start pose.
     let [sx, sy, st] = pair.start;
     let (dx, dy) = (pair.target[0] - sx, pair.target[1] - sy);
-    controller.set_goal(Some([(st.cos() * dx + st.sin() * dy) as f32, (-st.sin() * dx + st.cos() * dy) as f32]));
+    controller
+        .set_goal(Some([(st.cos() * dx + st.sin() * dy) as f32, (-st.sin() * dx + st.cos() * dy) as f32]));
     let mut command = [0u8; 64];
     let n = laser_start(&mut command).unwrap_or(0);
     laser_down.send(&command[..n], 0);
@@ -159,6 +160,8 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
     episode.safety_stops = counters.safety_stops;
     episode.dropped_base_bytes = counters.dropped_base_bytes;
     episode.rejected_scans = counters.rejected_scans;
-    episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats].into_iter().fold(LinkStats::default(), add);
+    episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats]
+        .into_iter()
+        .fold(LinkStats::default(), add);
     episode
 }

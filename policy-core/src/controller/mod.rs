@@ -16,11 +16,13 @@
 
 pub mod supervisor;
 
-use crate::kobuki::{self, BaseControl, Command, Event as KobukiEvent, Feedback, Odometry, PacketFinder, Pose2D, Resync};
+use crate::kobuki::{
+    self, BaseControl, Command, Event as KobukiEvent, Feedback, Odometry, PacketFinder, Pose2D, Resync,
+};
 use crate::mlp::{DEFAULT_WIDTH, Workspace};
+use crate::obs::Target;
 use crate::policy::{Action, Policy};
 use crate::scip::{self, Decoder, Event as ScipEvent, Repeat, ScanRange};
-use crate::obs::Target;
 use supervisor::{Hazards, Stops, Supervisor};
 
 /// Control period, ms: 5 Hz (seed `--action_duration 0.2`).
@@ -95,8 +97,12 @@ pub struct Counters {
 
 /// The command that starts the laser: `MD` over steps 0..1079, every scan, until `QT`.
 pub fn laser_start(out: &mut [u8]) -> Result<usize, scip::CommandError> {
-    scip::Command::Continuous { encoding: scip::Encoding::ThreeChar, range: ScanRange::BEAMS, repeat: Repeat::UNLIMITED }
-        .encode(out)
+    scip::Command::Continuous {
+        encoding: scip::Encoding::ThreeChar,
+        range: ScanRange::BEAMS,
+        repeat: Repeat::UNLIMITED,
+    }
+    .encode(out)
 }
 
 /// The navigation controller. `WIDTH` is the policy workspace capacity.
@@ -126,8 +132,9 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             supervisor: Supervisor::default(),
             odometry: Odometry::new(),
             // Re-scanning the dropped bytes recovers packets that a corrupted length byte
-            // would otherwise swallow (see `kobuki::finder`).
-            finder: PacketFinder::new(Resync::Rescan),
+            // would otherwise swallow, and the tiling check rejects the 1 in 256 false headers
+            // whose XOR passes by chance (see `kobuki::finder`).
+            finder: PacketFinder::new(Resync::Rescan).with_tiling_check(),
             laser: Decoder::new(),
             scan: [f32::NAN; BEAMS],
             goal: None,
@@ -180,7 +187,11 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
 
     /// The command to send now: the last cycle's, unless a stop holds.
     fn safe_command(&self, now_ms: u64) -> BaseControl {
-        if self.state == State::Driving && !self.supervisor.check(now_ms).any() { self.command } else { BaseControl::STOP }
+        if self.state == State::Driving && !self.supervisor.check(now_ms).any() {
+            self.command
+        } else {
+            BaseControl::STOP
+        }
     }
 
     /// Bytes from the base, received at `now_ms`. Writes the answer (one base control packet
@@ -195,7 +206,11 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
                         odometry.update_from(&data);
                         supervisor.on_feedback(
                             now_ms,
-                            Hazards { bumper: data.bumper != 0, wheel_drop: data.wheel_drop != 0, cliff: data.cliff != 0 },
+                            Hazards {
+                                bumper: data.bumper != 0,
+                                wheel_drop: data.wheel_drop != 0,
+                                cliff: data.cliff != 0,
+                            },
                         );
                         counters.feedback_packets = counters.feedback_packets.saturating_add(1);
                         feedback_packets += 1;
@@ -203,7 +218,8 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
                 }
             }
             KobukiEvent::Dropped(dropped) => {
-                counters.dropped_base_bytes = counters.dropped_base_bytes.saturating_add(dropped.count as u32);
+                counters.dropped_base_bytes =
+                    counters.dropped_base_bytes.saturating_add(dropped.count as u32);
             }
         });
         let command = Command::BaseControl(self.safe_command(now_ms));
@@ -257,6 +273,12 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         if self.state == State::SafetyStop {
             self.counters.safety_stops = self.counters.safety_stops.saturating_add(1);
         }
-        Some(Cycle { state: self.state, action, command: self.safe_command(now_ms), stops, distance_to_goal: distance })
+        Some(Cycle {
+            state: self.state,
+            action,
+            command: self.safe_command(now_ms),
+            stops,
+            distance_to_goal: distance,
+        })
     }
 }

@@ -100,7 +100,14 @@ pub fn drive(caster: &RayCaster, pose: Pose, v: f64, omega: f64) -> Motion {
 
 /// [`drive`] for `duration` seconds in `substeps` arcs (the SIL harness moves its virtual
 /// Kobuki every 20 ms, one sub-step each).
-pub fn drive_for(caster: &RayCaster, pose: Pose, v: f64, omega: f64, duration: f64, substeps: usize) -> Motion {
+pub fn drive_for(
+    caster: &RayCaster,
+    pose: Pose,
+    v: f64,
+    omega: f64,
+    duration: f64,
+    substeps: usize,
+) -> Motion {
     let (v, omega) = clamp_command(v, omega);
     let substeps = substeps.max(1);
     let dt = duration / substeps as f64;

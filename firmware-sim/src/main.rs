@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::report;
-use firmware_sim::sil::run::SilConfig;
+use firmware_sim::sil::run::{LinkKind, SilConfig};
 use firmware_sim::{WeightsFile, compare, infer, pil, synthetic, tools};
 use std::io;
 use std::io::Read;
@@ -69,6 +69,9 @@ enum Command {
         /// Seed of the fault randomness.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Byte links: in memory, or real pseudo-terminal pairs set up as 115200 8N1 lines.
+        #[arg(long, value_enum, default_value = "memory")]
+        link: Link,
         /// Exit non-zero when the 99th-percentile cycle compute time exceeds this, ms.
         #[arg(long)]
         budget_ms: Option<f64>,
@@ -104,6 +107,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Link {
+    /// In-memory byte queues.
+    Memory,
+    /// Pseudo-terminal pairs (raw 115200 8N1).
+    Pty,
 }
 
 #[derive(Subcommand)]
@@ -196,10 +207,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        Command::Run { weights, maps, episodes, faults, seed, budget_ms, json } => {
+        Command::Run { weights, maps, episodes, faults, seed, link, budget_ms, json } => {
             let file = WeightsFile::read(&weights)?;
             let faults = Faults::parse(&faults)?;
-            let r = report::run(&file.policy()?, &maps, episodes, SilConfig { faults, seed })?;
+            let link = match link {
+                Link::Memory => LinkKind::Memory,
+                Link::Pty => LinkKind::Pty,
+            };
+            let r = report::run(&file.policy()?, &maps, episodes, SilConfig { faults, seed, link })?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {

@@ -2,7 +2,7 @@
 //! through the Kobuki and SCIP 2.0 byte protocols, with and without link faults.
 
 use firmware_sim::sil::link::Faults;
-use firmware_sim::sil::run::{SilConfig, run_episode};
+use firmware_sim::sil::run::{LinkKind, SilConfig, run_episode};
 use policy_core::Policy;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{Activation, NumericKind, Provenance};
@@ -65,7 +65,7 @@ fn the_controller_drives_the_virtual_base_to_its_targets() {
     let policy = Policy::from_bytes(&bytes).unwrap();
     let world = room();
     for pair in PAIRS {
-        let episode = run_episode(&policy, &world, pair, SilConfig::default());
+        let episode = run_episode(&policy, &world, pair, SilConfig::default()).unwrap();
         assert_eq!(episode.outcome, Outcome::Success, "{pair:?}: {} cycles", episode.cycles);
         assert_eq!(episode.rejected_scans, 0);
         assert_eq!(episode.dropped_base_bytes, 0);
@@ -76,6 +76,20 @@ fn the_controller_drives_the_virtual_base_to_its_targets() {
 }
 
 #[test]
+fn the_same_episode_over_pseudo_terminals() {
+    let bytes = homing_policy();
+    let policy = Policy::from_bytes(&bytes).unwrap();
+    let world = room();
+    let memory = run_episode(&policy, &world, PAIRS[1], SilConfig::default()).unwrap();
+    let pty =
+        run_episode(&policy, &world, PAIRS[1], SilConfig { link: LinkKind::Pty, ..SilConfig::default() })
+            .unwrap();
+    assert_eq!(pty.outcome, Outcome::Success);
+    // The kernel's tty layer in raw mode changes no byte: the same episode, cycle for cycle.
+    assert_eq!((pty.cycles, &pty.path), (memory.cycles, &memory.path));
+}
+
+#[test]
 fn corrupted_and_lossy_links_are_survived_safely() {
     let bytes = homing_policy();
     let policy = Policy::from_bytes(&bytes).unwrap();
@@ -83,7 +97,9 @@ fn corrupted_and_lossy_links_are_survived_safely() {
     let faults = Faults::parse("corrupt=0.0005,drop=0.0005,latency=4,jitter=6").unwrap();
     let mut rejected = 0;
     for (k, pair) in PAIRS.into_iter().enumerate() {
-        let episode = run_episode(&policy, &world, pair, SilConfig { faults, seed: k as u64 });
+        let episode =
+            run_episode(&policy, &world, pair, SilConfig { faults, seed: k as u64, ..SilConfig::default() })
+                .unwrap();
         assert_ne!(episode.outcome, Outcome::Crash, "{pair:?}");
         assert!(!episode.moved_while_stopped);
         assert!(episode.links.corrupted > 0 && episode.links.dropped > 0);
@@ -99,7 +115,9 @@ fn silent_links_stop_the_robot() {
     // Every byte on every link lost: no scan and no feedback, so the supervisor must hold the
     // robot still for the whole episode.
     let faults = Faults::parse("drop=1").unwrap();
-    let episode = run_episode(&policy, &room(), PAIRS[0], SilConfig { faults, seed: 1 });
+    let episode =
+        run_episode(&policy, &room(), PAIRS[0], SilConfig { faults, seed: 1, ..SilConfig::default() })
+            .unwrap();
     assert_eq!(episode.outcome, Outcome::Timeout);
     assert_eq!(episode.safety_stops, episode.cycles);
     let [x, y] = episode.path.last().copied().unwrap();

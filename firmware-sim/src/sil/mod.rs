@@ -4,5 +4,6 @@
 pub mod hokuyo;
 pub mod kobuki;
 pub mod link;
+pub mod pty;
 pub mod report;
 pub mod run;

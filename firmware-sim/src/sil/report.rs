@@ -112,7 +112,7 @@ pub fn run(
                     SilConfig { seed: config.seed.wrapping_add(k as u64), ..config },
                 )
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
         report.maps.insert(name.clone(), summarise(&results));
         all.extend(results);
     }

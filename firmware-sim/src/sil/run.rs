@@ -5,9 +5,11 @@
 use super::hokuyo::VirtualHokuyo;
 use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
+use super::pty::PtyPair;
 use policy_core::Policy;
 use policy_core::controller::{Controller, PERIOD_MS, State, laser_start};
 use policy_core::kobuki::{Event, PacketFinder, Resync, SubPayloads};
+use std::io;
 use std::time::Instant;
 use trainer::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE, Outcome};
 use trainer::sim::pairs::Pair;
@@ -19,6 +21,16 @@ const TICK_MS: u64 = 5;
 /// ID of the base control sub-payload (kobuki-protocol.md §2).
 const BASE_CONTROL_ID: u8 = 0x01;
 
+/// What carries the bytes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LinkKind {
+    /// In-memory queues.
+    #[default]
+    Memory,
+    /// A real pseudo-terminal pair per device, configured as a 115200 8N1 serial line.
+    Pty,
+}
+
 /// How an episode is run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SilConfig {
@@ -26,6 +38,8 @@ pub struct SilConfig {
     pub faults: Faults,
     /// Seed of the fault randomness.
     pub seed: u64,
+    /// Memory or pseudo-terminal links (the faults apply on top of either).
+    pub link: LinkKind,
 }
 
 /// One finished episode.
@@ -68,8 +82,27 @@ fn add(a: LinkStats, b: LinkStats) -> LinkStats {
     LinkStats { sent: a.sent + b.sent, corrupted: a.corrupted + b.corrupted, dropped: a.dropped + b.dropped }
 }
 
-/// Runs one episode from `pair` on `world`.
-pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilConfig) -> SilEpisode {
+/// Passes bytes through a pty, device to firmware (`up`) or back, when one is in use.
+fn through(pty: &mut Option<PtyPair>, up: bool, buffer: &mut Vec<u8>) -> io::Result<()> {
+    let Some(pty) = pty else { return Ok(()) };
+    if up {
+        pty.device_send(buffer)?;
+        buffer.clear();
+        pty.firmware_receive(buffer)
+    } else {
+        pty.firmware_send(buffer)?;
+        buffer.clear();
+        pty.device_receive(buffer)
+    }
+}
+
+/// Runs one episode from `pair` on `world`. Fails only when a pseudo-terminal fails.
+pub fn run_episode(
+    policy: &Policy<'_>,
+    world: &World,
+    pair: Pair,
+    config: SilConfig,
+) -> io::Result<SilEpisode> {
     let caster = world.caster();
     let mut controller: Controller<'_> = Controller::new(policy.clone());
     let mut base = VirtualKobuki::new(pair.start);
@@ -77,6 +110,10 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
     let link = |k: u64| Link::new(config.faults, config.seed.wrapping_mul(4).wrapping_add(k));
     let (mut base_up, mut base_down, mut laser_up, mut laser_down) = (link(0), link(1), link(2), link(3));
     let mut base_finder = PacketFinder::new(Resync::Rescan);
+    let (mut base_pty, mut laser_pty) = match config.link {
+        LinkKind::Memory => (None, None),
+        LinkKind::Pty => (Some(PtyPair::open()?), Some(PtyPair::open()?)),
+    };
 
     // The goal in the odometry frame, whose origin is the start pose.
     let [sx, sy, st] = pair.start;
@@ -110,6 +147,7 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
         base.output.clear();
         buffer.clear();
         laser_down.receive(now, &mut buffer);
+        through(&mut laser_pty, false, &mut buffer)?;
         laser.receive(&buffer, now);
         laser.advance(now, caster, base.pose);
         laser_up.send(&laser.output, now);
@@ -118,9 +156,11 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
         // The firmware.
         buffer.clear();
         laser_up.receive(now, &mut buffer);
+        through(&mut laser_pty, true, &mut buffer)?;
         controller.on_laser_bytes(&buffer, now);
         buffer.clear();
         base_up.receive(now, &mut buffer);
+        through(&mut base_pty, true, &mut buffer)?;
         let n = controller.on_kobuki_bytes(&buffer, now, &mut reply);
         base_down.send(&reply[..n], now);
         let started = Instant::now();
@@ -143,6 +183,7 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
         // The base takes the commands that reached it.
         buffer.clear();
         base_down.receive(now, &mut buffer);
+        through(&mut base_pty, false, &mut buffer)?;
         base_commands(&mut base_finder, &buffer, |speed, radius| base.command = (speed, radius));
 
         if (base.pose[0] - pair.target[0]).hypot(base.pose[1] - pair.target[1]) < GOAL_TOLERANCE {
@@ -163,5 +204,5 @@ pub fn run_episode(policy: &Policy<'_>, world: &World, pair: Pair, config: SilCo
     episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats]
         .into_iter()
         .fold(LinkStats::default(), add);
-    episode
+    Ok(episode)
 }

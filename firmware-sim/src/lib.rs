@@ -6,6 +6,7 @@
 //! - [`compare`]: the accuracy of one weights file against another on such observations;
 //! - [`pil`]: the Cortex-M4F image run in QEMU (processor-in-the-loop), against its budgets.
 
+pub mod can_bridge;
 pub mod compare;
 pub mod infer;
 pub mod pil;

@@ -7,24 +7,14 @@ use policy_core::Policy;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{Activation, NumericKind, Provenance};
 use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
-use trainer::params::{Dense, MlpParams};
+use trainer::params::MlpParams;
 use trainer::sim::env::Outcome;
 use trainer::sim::grid::{Cell, Grid};
 use trainer::sim::pairs::Pair;
 use trainer::sim::world::World;
 
-/// A hand-made "go to the target" network on the paper's inputs: hidden unit 0 reads the
-/// bearing (input 36), unit 1 the distance (input 37); omega = tanh(2 tanh(3 bearing)),
-/// v from 0.3 m/s far away down to about 0.05 m/s at the target.
+/// The hand-made go-to-target baseline (`MlpParams::homing_baseline`) as an f32 file.
 fn homing_policy() -> Vec<u8> {
-    let mut w0 = vec![0.0f32; 2 * 38];
-    w0[36] = 3.0;
-    w0[38 + 37] = 1.0;
-    let layers = vec![
-        Dense { inputs: 38, weights: w0, bias: vec![0.0, 0.0] },
-        // Output 0 (v): tanh(-1.375 h1 - 0.424); output 1 (omega): tanh(2 h0).
-        Dense { inputs: 2, weights: vec![0.0, -1.375, 2.0, 0.0], bias: vec![-0.424, 0.0] },
-    ];
     let spec = ExportSpec {
         numeric: NumericKind::F32,
         hidden_activation: Activation::Tanh,
@@ -39,7 +29,7 @@ fn homing_policy() -> Vec<u8> {
         },
         calibration: &[],
     };
-    export(&MlpParams { layers }, &spec).unwrap()
+    export(&MlpParams::homing_baseline(), &spec).unwrap()
 }
 
 /// An 8 m x 8 m room with a border wall.

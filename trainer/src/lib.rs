@@ -9,6 +9,7 @@
 pub mod bench;
 pub mod cli;
 pub mod demos;
+pub mod eval;
 pub mod expert;
 pub mod export;
 pub mod maps;

@@ -29,6 +29,9 @@ enum Command {
     ExpertEval(cli::expert::ExpertEvalArgs),
     /// Record expert demonstrations into a dataset file.
     Demos(cli::expert::DemosArgs),
+    /// Evaluate a policy (an exported weights file, run through policy-core) on the fixed
+    /// evaluation pairs: success / timeout / crash and, against the expert, lambda_d, lambda_t.
+    Eval(cli::eval::EvalArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(cli::export::ExportArgs),
 }
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::ExpertEval(args) => cli::expert::expert_eval(args),
         Command::Demos(args) => cli::expert::demos(args),
         Command::Export(args) => cli::export::run(args),
+        Command::Eval(args) => cli::eval::eval(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

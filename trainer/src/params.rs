@@ -53,6 +53,26 @@ impl MlpParams {
 }
 
 impl MlpParams {
+    /// A hand-made "go to the target" baseline on the paper's 38 inputs, blind to the laser:
+    /// hidden unit 0 reads the target bearing (input 36), unit 1 the target distance (input
+    /// 37); omega = tanh(2 tanh(3 bearing/pi)) rad/s, and v falls from 0.3 m/s far away to
+    /// about 0.05 m/s at the target (with the seed's ranges v in [0, 1], omega in [-1, 1]).
+    /// It reaches targets in open space and hits whatever is in the way: a reference point
+    /// for the SIL harness and the evaluation, not a navigation policy.
+    pub fn homing_baseline() -> Self {
+        let mut w0 = vec![0.0f32; 2 * 38];
+        w0[36] = 3.0;
+        w0[38 + 37] = 1.0;
+        MlpParams {
+            layers: vec![
+                Dense { inputs: 38, weights: w0, bias: vec![0.0, 0.0] },
+                // v: tanh(-1.375 h1 - 0.424) is -0.4 (0.3 m/s) at h1 = 0 and -0.9 (0.05 m/s)
+                // at h1 = tanh(1); omega: tanh(2 h0).
+                Dense { inputs: 2, weights: vec![0.0, -1.375, 2.0, 0.0], bias: vec![-0.424, 0.0] },
+            ],
+        }
+    }
+
     /// Forward pass in f64: the activations of every layer, the output layer's tanh values last.
     /// `relu` selects the hidden activation (tanh otherwise). A reference for the runtimes and
     /// the source of int8 calibration statistics.

@@ -27,6 +27,8 @@ pub enum Observation {
 pub enum Init {
     /// He initialisation, W ~ N(0, 2/fan_in), b = 0 (the seed's RL initialisation).
     He,
+    /// The hand-made laser-blind go-to-target baseline (38-2-2; ignores --hidden, --seed).
+    Homing,
 }
 
 #[derive(clap::Args)]
@@ -76,17 +78,20 @@ fn current_commit() -> String {
 }
 
 pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let Init::He = args.init;
-    let observation = match args.observation {
-        Observation::Paper => ObsConfig::PAPER,
-        Observation::V2r => ObsConfig::V2R,
+    let observation = match (args.init, args.observation) {
+        (Init::Homing, _) | (_, Observation::Paper) => ObsConfig::PAPER,
+        (_, Observation::V2r) => ObsConfig::V2R,
     };
-    let mut sizes = vec![observation.observation_len()];
-    sizes.extend(&args.hidden);
-    sizes.push(ACTIONS);
-    let params = MlpParams::he_init(&sizes, args.seed);
+    let (params, recipe) = match args.init {
+        Init::He => {
+            let mut sizes = vec![observation.observation_len()];
+            sizes.extend(&args.hidden);
+            sizes.push(ACTIONS);
+            (MlpParams::he_init(&sizes, args.seed), format!("he-init seed={} sizes={sizes:?}", args.seed))
+        }
+        Init::Homing => (MlpParams::homing_baseline(), "homing-baseline".to_string()),
+    };
     let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
-    let recipe = format!("he-init seed={} sizes={sizes:?}", args.seed);
     let spec = ExportSpec {
         numeric: match args.numeric {
             Numeric::F32 => NumericKind::F32,

@@ -1,0 +1,55 @@
+//! The SIL harness (firmware controller, byte protocols, virtual base and laser) and
+//! `trainer eval` (the simulator stepping the policy directly) judge a policy alike on the
+//! same pairs. The policy is the laser-blind homing baseline, which succeeds on some pairs and
+//! crashes on others, so that agreement is not trivial.
+
+use firmware_sim::sil::run::{SilConfig, run_episode};
+use policy_core::Policy;
+use policy_core::obs::ObsConfig;
+use policy_core::weights::{Activation, NumericKind, Provenance};
+use trainer::eval::{evaluate_map, summarise};
+use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
+use trainer::maps::resolve_map;
+use trainer::params::MlpParams;
+use trainer::sim::pairs;
+use trainer::sim::world::World;
+
+#[test]
+fn sil_and_trainer_eval_agree_on_the_same_pairs() {
+    let spec = ExportSpec {
+        numeric: NumericKind::F32,
+        hidden_activation: Activation::Tanh,
+        observation: ObsConfig::PAPER,
+        actions: SEED_RL_ACTIONS,
+        provenance: Provenance {
+            model: "homing",
+            recipe: "test",
+            iterations: 0,
+            seed: 0,
+            git_commit: "unknown",
+        },
+        calibration: &[],
+    };
+    let bytes = export(&MlpParams::homing_baseline(), &spec).unwrap();
+    let policy = Policy::from_bytes(&bytes).unwrap();
+    let map = resolve_map("simple").unwrap();
+    let world = World::new(map.name.clone(), map.grid.clone());
+    let path = format!("{}/../maps/pairs/simple.jsonl", env!("CARGO_MANIFEST_DIR"));
+    let pairs = &pairs::read(std::path::Path::new(&path)).unwrap()[..40];
+
+    let eval = evaluate_map(&policy, World::new(map.name, map.grid), pairs);
+    let sil: Vec<_> =
+        pairs.iter().map(|&p| run_episode(&policy, &world, p, SilConfig::default()).unwrap()).collect();
+    let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();
+    let (e, s) =
+        (summarise(&eval), sil.iter().filter(|s| s.outcome == trainer::sim::env::Outcome::Success).count());
+    println!(
+        "trainer eval success {:.3}, SIL success {:.3}, same outcome on {same} of 40 pairs",
+        e.success,
+        s as f64 / 40.0
+    );
+    assert!(e.success > 0.1 && e.crash > 0.1, "a non-trivial baseline: {e:?}");
+    // Binomial noise at n = 40 is about 0.075 in a fraction; allow two of it.
+    assert!((e.success - s as f64 / 40.0).abs() <= 0.15);
+    assert!(same >= 34, "same outcome on {same} of 40 pairs");
+}

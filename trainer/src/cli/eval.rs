@@ -1,0 +1,89 @@
+//! `trainer eval`.
+
+use super::world;
+use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
+use crate::maps::episodes::to_json_lines;
+use crate::sim::pairs::{self, EVALUATION_PAIRS, EVALUATION_SEED};
+use policy_core::Policy;
+use std::path::{Path, PathBuf};
+
+/// `trainer eval`.
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// Policy: an exported weights file (f32 or int8), run through policy-core.
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// Maps: built-in names or map_server YAML files, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
+    pub maps: Vec<String>,
+    /// Episodes per map: the first N of the map's fixed evaluation pairs.
+    #[arg(long, default_value_t = EVALUATION_PAIRS)]
+    pub episodes: usize,
+    /// Evaluate on these pairs instead (JSON lines {"start": [x, y, theta], "target": [x, y]},
+    /// map frame), with a single map in --maps.
+    #[arg(long)]
+    pub pairs: Option<PathBuf>,
+    /// Write every trajectory (JSON lines, for `trainer maps render --episodes`).
+    #[arg(long)]
+    pub trajectories: Option<PathBuf>,
+    /// Print JSON: {"overall": R, "maps": {"NAME": R}}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The pairs of a map: given, shipped (built-in maps), or drawn with the evaluation seed.
+fn map_pairs(
+    name: &str,
+    world: &crate::sim::world::World,
+    given: Option<&Path>,
+) -> Result<Vec<pairs::Pair>, Box<dyn std::error::Error>> {
+    if let Some(path) = given {
+        return Ok(pairs::read(path)?);
+    }
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs").join(format!("{name}.jsonl"));
+    if crate::maps::builtin::find(name).is_some() && shipped.exists() {
+        Ok(pairs::read(&shipped)?)
+    } else {
+        Ok(pairs::generate(world, EVALUATION_PAIRS, EVALUATION_SEED)?)
+    }
+}
+
+/// Evaluates and prints.
+pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if args.pairs.is_some() && args.maps.len() != 1 {
+        return Err("--pairs needs exactly one map in --maps".into());
+    }
+    let bytes = std::fs::read(&args.policy).map_err(|e| format!("{}: {e}", args.policy.display()))?;
+    let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
+    let mut report = EvalReport::default();
+    let mut all: Vec<Evaluated> = Vec::new();
+    for name in &args.maps {
+        let world = world(name)?;
+        let pairs = map_pairs(name, &world, args.pairs.as_deref())?;
+        let episodes = evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())]);
+        report.maps.insert(name.clone(), summarise(&episodes));
+        all.extend(episodes);
+    }
+    report.overall = summarise(&all);
+    if let Some(path) = &args.trajectories {
+        let traces: Vec<_> = all.iter().map(|e| e.trace.clone()).collect();
+        std::fs::write(path, to_json_lines(&traces))?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
+        for (name, r) in report.maps.iter().chain([(&"overall".to_string(), &report.overall)]) {
+            println!(
+                "{name:>10}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}",
+                r.episodes,
+                100.0 * r.success,
+                100.0 * r.timeout,
+                100.0 * r.crash,
+                ratio(r.lambda_d),
+                ratio(r.lambda_t)
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! Evaluation of a policy on fixed start/target pairs: success / timeout / crash, and on
+//! successful episodes the path length and time relative to the expert planner on the same
+//! pair (the paper's lambda_d and lambda_t against move_base, Sec. IV).
+//!
+//! Policies are exported weights files, run through `policy-core` (f32 or int8) exactly as on
+//! the robot; the episode rules are the evaluation ones (a crash ends the episode, 5 minutes
+//! at most).
+
+use crate::expert::Expert;
+use crate::maps::episodes::{EpisodeTrace, Outcome as TraceOutcome};
+use crate::sim::env::{Env, EpisodeConfig, Outcome};
+use crate::sim::pairs::Pair;
+use crate::sim::robot::PERIOD;
+use crate::sim::world::World;
+use policy_core::Policy;
+use policy_core::mlp::DefaultWorkspace;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Results on one map, or overall.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EvalResult {
+    /// Episodes.
+    pub episodes: usize,
+    /// Fraction of 1.
+    pub success: f64,
+    /// Fraction of 1.
+    pub timeout: f64,
+    /// Fraction of 1.
+    pub crash: f64,
+    /// Mean of (policy path length / expert path length) over episodes both finished.
+    pub lambda_d: Option<f64>,
+    /// Mean of (policy time / expert time) over the same episodes.
+    pub lambda_t: Option<f64>,
+}
+
+/// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// All maps together.
+    pub overall: EvalResult,
+    /// Per map.
+    pub maps: BTreeMap<String, EvalResult>,
+}
+
+/// One evaluated episode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluated {
+    /// How the policy did.
+    pub outcome: Outcome,
+    /// Policy path length, m, and time, s.
+    pub policy: (f64, f64),
+    /// Expert path length and time, when the expert succeeded.
+    pub expert: Option<(f64, f64)>,
+    /// The policy's trajectory.
+    pub trace: EpisodeTrace,
+}
+
+/// Runs the policy (deterministic action: the mean) from a pair until the episode ends.
+pub fn run_policy(policy: &Policy<'_>, env: &mut Env, pair: Pair) -> (Outcome, Vec<[f64; 2]>) {
+    env.reset_to(env.world_index(), pair.start, pair.target);
+    let mut ws = DefaultWorkspace::new();
+    let mut path = vec![[pair.start[0], pair.start[1]]];
+    loop {
+        let target = env.relative_target();
+        let scan = env.scan().to_vec();
+        let (v, w) = match policy.step(&scan, target, &mut ws) {
+            Ok((a, _)) => (f64::from(a.v), f64::from(a.omega)),
+            // The firmware stops on an error; the simulated robot does the same.
+            Err(_) => (0.0, 0.0),
+        };
+        let t = env.step(v, w);
+        path.push([env.pose()[0], env.pose()[1]]);
+        if t.done() {
+            return (t.outcome, path);
+        }
+    }
+}
+
+fn trace_outcome(outcome: Outcome) -> TraceOutcome {
+    match outcome {
+        Outcome::Success => TraceOutcome::Success,
+        Outcome::Crash => TraceOutcome::Crash,
+        Outcome::Timeout | Outcome::Running => TraceOutcome::Timeout,
+    }
+}
+
+/// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios).
+pub fn evaluate_map(policy: &Policy<'_>, world: World, pairs: &[Pair]) -> Vec<Evaluated> {
+    let worlds = Arc::new(vec![world]);
+    let mut env = Env::new(worlds.clone(), EpisodeConfig::evaluation(), 0);
+    let mut expert_env = Env::new(worlds, EpisodeConfig::evaluation(), 0);
+    let expert = Expert::default();
+    pairs
+        .iter()
+        .map(|&pair| {
+            let (outcome, path) = run_policy(policy, &mut env, pair);
+            let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
+            expert_env.reset_to(0, pair.start, pair.target);
+            let reference = expert.run(&mut expert_env, |_, _| {});
+            let expert_measure = (reference.outcome == Outcome::Success)
+                .then(|| (reference.path_length, reference.steps as f64 * PERIOD));
+            let crashes = if outcome == Outcome::Crash {
+                path.last().copied().into_iter().collect()
+            } else {
+                Vec::new()
+            };
+            Evaluated {
+                outcome,
+                policy: policy_measure,
+                expert: expert_measure,
+                trace: EpisodeTrace {
+                    start: pair.start,
+                    target: pair.target,
+                    path,
+                    outcome: trace_outcome(outcome),
+                    crashes,
+                },
+            }
+        })
+        .collect()
+}
+
+/// Summarises evaluated episodes.
+pub fn summarise(episodes: &[Evaluated]) -> EvalResult {
+    let n = episodes.len().max(1) as f64;
+    let share = |o: Outcome| episodes.iter().filter(|e| e.outcome == o).count() as f64 / n;
+    let ratios: Vec<(f64, f64)> = episodes
+        .iter()
+        .filter(|e| e.outcome == Outcome::Success)
+        .filter_map(|e| e.expert.map(|(d, t)| (e.policy.0 / d.max(1e-9), e.policy.1 / t.max(1e-9))))
+        .collect();
+    let mean = |f: fn(&(f64, f64)) -> f64| {
+        (!ratios.is_empty()).then(|| ratios.iter().map(f).sum::<f64>() / ratios.len() as f64)
+    };
+    EvalResult {
+        episodes: episodes.len(),
+        success: share(Outcome::Success),
+        timeout: share(Outcome::Timeout),
+        crash: share(Outcome::Crash),
+        lambda_d: mean(|r| r.0),
+        lambda_t: mean(|r| r.1),
+    }
+}

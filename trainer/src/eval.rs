@@ -100,7 +100,7 @@ pub fn evaluate_map(policy: &Policy<'_>, world: World, pairs: &[Pair]) -> Vec<Ev
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});
             let expert_measure = (reference.outcome == Outcome::Success)
-                .then(|| (reference.path_length, reference.steps as f64 * PERIOD));
+                .then_some((reference.path_length, reference.steps as f64 * PERIOD));
             let crashes = if outcome == Outcome::Crash {
                 path.last().copied().into_iter().collect()
             } else {

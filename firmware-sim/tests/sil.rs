@@ -4,32 +4,13 @@
 use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::run::{LinkKind, SilConfig, run_episode};
 use policy_core::Policy;
-use policy_core::obs::ObsConfig;
-use policy_core::weights::{Activation, NumericKind, Provenance};
-use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
-use trainer::params::MlpParams;
 use trainer::sim::env::Outcome;
 use trainer::sim::grid::{Cell, Grid};
 use trainer::sim::pairs::Pair;
 use trainer::sim::world::World;
 
-/// The hand-made go-to-target baseline (`MlpParams::homing_baseline`) as an f32 file.
 fn homing_policy() -> Vec<u8> {
-    let spec = ExportSpec {
-        numeric: NumericKind::F32,
-        hidden_activation: Activation::Tanh,
-        observation: ObsConfig::PAPER,
-        actions: SEED_RL_ACTIONS,
-        provenance: Provenance {
-            model: "homing",
-            recipe: "hand-made",
-            iterations: 0,
-            seed: 0,
-            git_commit: "unknown",
-        },
-        calibration: &[],
-    };
-    export(&MlpParams::homing_baseline(), &spec).unwrap()
+    trainer::export::homing_weights().unwrap()
 }
 
 /// An 8 m x 8 m room with a border wall.

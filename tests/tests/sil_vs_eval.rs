@@ -5,32 +5,14 @@
 
 use firmware_sim::sil::run::{SilConfig, run_episode};
 use policy_core::Policy;
-use policy_core::obs::ObsConfig;
-use policy_core::weights::{Activation, NumericKind, Provenance};
 use trainer::eval::{evaluate_map, summarise};
-use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
 use trainer::maps::resolve_map;
-use trainer::params::MlpParams;
 use trainer::sim::pairs;
 use trainer::sim::world::World;
 
 #[test]
 fn sil_and_trainer_eval_agree_on_the_same_pairs() {
-    let spec = ExportSpec {
-        numeric: NumericKind::F32,
-        hidden_activation: Activation::Tanh,
-        observation: ObsConfig::PAPER,
-        actions: SEED_RL_ACTIONS,
-        provenance: Provenance {
-            model: "homing",
-            recipe: "test",
-            iterations: 0,
-            seed: 0,
-            git_commit: "unknown",
-        },
-        calibration: &[],
-    };
-    let bytes = export(&MlpParams::homing_baseline(), &spec).unwrap();
+    let bytes = trainer::export::homing_weights().unwrap();
     let policy = Policy::from_bytes(&bytes).unwrap();
     let map = resolve_map("simple").unwrap();
     let world = World::new(map.name.clone(), map.grid.clone());

@@ -191,3 +191,23 @@ pub fn export(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<u8>, Expo
     encode(&header, &records, &mut file).map_err(ExportError::Encode)?;
     Ok(file)
 }
+
+/// The laser-blind homing baseline ([`MlpParams::homing_baseline`]) as an f32 weights file:
+/// the reference policy of the SIL and evaluation tests.
+pub fn homing_weights() -> Result<Vec<u8>, ExportError> {
+    let spec = ExportSpec {
+        numeric: NumericKind::F32,
+        hidden_activation: Activation::Tanh,
+        observation: ObsConfig::PAPER,
+        actions: SEED_RL_ACTIONS,
+        provenance: Provenance {
+            model: "homing",
+            recipe: "homing-baseline",
+            iterations: 0,
+            seed: 0,
+            git_commit: "unknown",
+        },
+        calibration: &[],
+    };
+    export(&MlpParams::homing_baseline(), &spec)
+}

@@ -49,7 +49,7 @@ enum Command {
         json: bool,
     },
     /// Software in the loop: closed-loop episodes of the policy-core controller against a
-    /// virtual Kobuki and a virtual Hokuyo in the simulator, over in-memory byte links, on the
+    /// virtual Kobuki and a virtual Hokuyo in the simulator, over byte links (memory or pty), on the
     /// fixed evaluation pairs of each map. Prints success / timeout / crash per map, the
     /// per-cycle compute time against the 200 ms period, deadline misses and safety stops.
     Run {

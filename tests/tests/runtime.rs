@@ -159,3 +159,26 @@ fn runtime_memory_is_fixed_at_compile_time() {
     println!("DefaultWorkspace (widest layer 1024): {bytes} bytes of RAM");
     assert_eq!(bytes, 4 * 64 + 2 * 4 * 1024 + 2 * 1024);
 }
+
+#[test]
+fn host_network_forward_agrees_with_the_policy_core_runtime() {
+    use trainer::nn::{Activation as Act, Mlp};
+    let params = MlpParams::he_init(&trainer::params::PAPER_LAYER_SIZES, 8);
+    let net = Mlp::from_params(&params, Act::Tanh, Act::Tanh);
+    let file =
+        export(&net.to_params(), &spec(NumericKind::F32, Activation::Tanh, ObsConfig::PAPER, &[])).unwrap();
+    let policy = Policy::from_bytes(&file).unwrap();
+    let obs = observations(&ObsConfig::PAPER, 64, 6);
+    let batch = nalgebra::DMatrix::from_fn(38, obs.len(), |i, j| obs[j][i]);
+    let host = net.forward(&batch);
+    let mut ws = DefaultWorkspace::new();
+    let mut worst = 0.0f32;
+    for (j, o) in obs.iter().enumerate() {
+        let raw = policy.raw_output(o, &mut ws).unwrap();
+        for k in 0..2 {
+            worst = worst.max((raw[k] - host.output()[(k, j)]).abs());
+        }
+    }
+    println!("host nalgebra forward vs policy-core f32: max |difference| {worst:e}");
+    assert!(worst < 1e-5, "{worst}");
+}

@@ -3,6 +3,8 @@
 //! - [`sim`]: the 2D world simulator (grids, laser, differential drive, episodes, rewards),
 //!   free of learning code so that the SIL harness can reuse it;
 //! - [`maps`]: map_server files, built-in maps, procedural families, rendering;
+//! - [`nn`]: batched forward and backward passes on nalgebra (the start of the learning side);
+//! - [`eval`]: policies on fixed pairs, against the expert;
 //! - [`params`], [`export`]: host-side network parameters and their export to weights files
 //!   through `policy-core`'s encoder and quantiser.
 
@@ -13,5 +15,6 @@ pub mod eval;
 pub mod expert;
 pub mod export;
 pub mod maps;
+pub mod nn;
 pub mod params;
 pub mod sim;

@@ -175,8 +175,8 @@ fn host_network_forward_agrees_with_the_policy_core_runtime() {
     let mut worst = 0.0f32;
     for (j, o) in obs.iter().enumerate() {
         let raw = policy.raw_output(o, &mut ws).unwrap();
-        for k in 0..2 {
-            worst = worst.max((raw[k] - host.output()[(k, j)]).abs());
+        for (k, r) in raw.iter().enumerate() {
+            worst = worst.max((r - host.output()[(k, j)]).abs());
         }
     }
     println!("host nalgebra forward vs policy-core f32: max |difference| {worst:e}");

@@ -29,6 +29,9 @@ enum Command {
     ExpertEval(cli::expert::ExpertEvalArgs),
     /// Record expert demonstrations into a dataset file.
     Demos(cli::expert::DemosArgs),
+    /// Behaviour cloning on expert demonstrations (L1 in physical units, Adam, dropout after
+    /// the first hidden layer), exported as an f32 weights file.
+    Il(cli::il::IlArgs),
     /// Evaluate a policy (an exported weights file, run through policy-core) on the fixed
     /// evaluation pairs: success / timeout / crash and, against the expert, lambda_d, lambda_t.
     Eval(cli::eval::EvalArgs),
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Demos(args) => cli::expert::demos(args),
         Command::Export(args) => cli::export::run(args),
         Command::Eval(args) => cli::eval::eval(args),
+        Command::Il(args) => cli::il::il(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

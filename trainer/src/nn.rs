@@ -61,10 +61,12 @@ pub struct Mlp {
 /// What the backward pass needs from the forward pass.
 #[derive(Clone, Debug)]
 pub struct Forward {
-    /// The input and every layer's activation, `width x batch`.
+    /// The input and every layer's activation (after dropout), `width x batch`.
     pub activations: Vec<DMatrix<f32>>,
     /// Every layer's pre-activation.
     pub pre_activations: Vec<DMatrix<f32>>,
+    /// For a layer with dropout: the scaled mask (0 or 1/keep) and the activation before it.
+    pub dropout: Vec<Option<(DMatrix<f32>, DMatrix<f32>)>>,
 }
 
 impl Forward {
@@ -118,19 +120,47 @@ impl Mlp {
 
     /// The forward pass of a batch (`inputs x batch`).
     pub fn forward(&self, input: &DMatrix<f32>) -> Forward {
+        self.forward_with_dropout(input, None)
+    }
+
+    /// The forward pass with inverted dropout after hidden layer `layer`: each activation is
+    /// kept with probability `keep` (by `uniform`, one number in [0, 1) per activation) and
+    /// scaled by 1/keep, so that inference needs no rescaling.
+    pub fn forward_with_dropout(
+        &self,
+        input: &DMatrix<f32>,
+        dropout: Option<(usize, f32, &mut dyn FnMut() -> f32)>,
+    ) -> Forward {
         let mut activations = vec![input.clone()];
         let mut pre_activations = Vec::with_capacity(self.weights.len());
+        let mut masks = vec![None; self.weights.len()];
         let last = self.weights.len() - 1;
+        let mut dropout = dropout;
         for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
             let mut z = w * activations.last().expect("the input is there");
             for mut column in z.column_iter_mut() {
                 column += b;
             }
             let act = if l == last { self.output } else { self.hidden };
-            activations.push(z.map(|v| act.apply(v)));
+            let mut a = z.map(|v| act.apply(v));
+            if let Some((layer, keep, uniform)) = dropout.as_mut()
+                && *layer == l
+                && l != last
+            {
+                let mask =
+                    DMatrix::from_fn(
+                        a.nrows(),
+                        a.ncols(),
+                        |_, _| if uniform() < *keep { 1.0 / *keep } else { 0.0 },
+                    );
+                let kept = a.component_mul(&mask);
+                masks[l] = Some((mask, a));
+                a = kept;
+            }
+            activations.push(a);
             pre_activations.push(z);
         }
-        Forward { activations, pre_activations }
+        Forward { activations, pre_activations, dropout: masks }
     }
 
     /// Gradients of a loss whose gradient with respect to the output is `output_gradient`
@@ -143,8 +173,13 @@ impl Mlp {
         for l in (0..layers).rev() {
             let act = if l == layers - 1 { self.output } else { self.hidden };
             let z = &forward.pre_activations[l];
-            let a = &forward.activations[l + 1];
-            let dz = grad.zip_zip_map(z, a, |g, z, a| g * act.derivative(z, a));
+            // Through dropout: the gradient reaches only kept units, scaled like them, and the
+            // derivative needs the activation before the mask.
+            let (a, upstream) = match &forward.dropout[l] {
+                Some((mask, unmasked)) => (unmasked, grad.component_mul(mask)),
+                None => (&forward.activations[l + 1], grad.clone()),
+            };
+            let dz = upstream.zip_zip_map(z, a, |g, z, a| g * act.derivative(z, a));
             weights[l] = &dz * forward.activations[l].transpose();
             biases[l] = dz.column_sum();
             if l > 0 {
@@ -199,6 +234,39 @@ mod tests {
                     assert!((numeric - f64::from(g.biases[l][k])).abs() <= 2e-3 * (1.0 + numeric.abs()));
                 }
             }
+        }
+    }
+
+    #[test]
+    fn dropout_gradients_match_finite_differences_with_the_mask_fixed() {
+        let net = Mlp::from_params(&MlpParams::he_init(&[4, 6, 3, 2], 2), Activation::Tanh, Activation::Tanh);
+        let x = batch(4, 5);
+        let c = DMatrix::from_fn(2, 5, |i, j| 1.0 - (i * j) as f32 * 0.2);
+        // A fixed pseudo-random stream of uniforms, replayed identically for every pass.
+        let stream = |k: &mut usize| {
+            *k += 1;
+            ((*k as f32 * 0.618_034) % 1.0 + 1.0) % 1.0
+        };
+        let run = |net: &Mlp| {
+            let mut k = 0;
+            let mut next = || stream(&mut k);
+            net.forward_with_dropout(&x, Some((0, 0.7, &mut next)))
+        };
+        let forward = run(&net);
+        let (mask, _) = forward.dropout[0].as_ref().unwrap();
+        assert!(
+            mask.iter().any(|&m| m == 0.0) && mask.iter().any(|&m| m > 1.0),
+            "some units dropped, some kept"
+        );
+        let g = net.backward(&forward, &c);
+        let eps = 1e-3f32;
+        for k in 0..net.weights[0].len() {
+            let (mut plus, mut minus) = (net.clone(), net.clone());
+            plus.weights[0][k] += eps;
+            minus.weights[0][k] -= eps;
+            let l = |n: &Mlp| run(n).output().zip_map(&c, |o, c| f64::from(o) * f64::from(c)).sum();
+            let numeric = (l(&plus) - l(&minus)) / (2.0 * f64::from(eps));
+            assert!((numeric - f64::from(g.weights[0][k])).abs() <= 2e-3 * (1.0 + numeric.abs()), "W0[{k}]");
         }
     }
 

@@ -3,6 +3,7 @@
 pub mod eval;
 pub mod expert;
 pub mod export;
+pub mod il;
 pub mod sim;
 
 use crate::maps::resolve_map;

@@ -1,0 +1,185 @@
+//! Imitation learning by behaviour cloning (the paper's pre-training, Sec. III-B): an L1 loss
+//! in physical units between the network's (v, omega) and the expert's, Adam, dropout after
+//! the first hidden layer, a validation split by trajectory (seed-code-facts §6).
+
+use crate::demos::Demonstrations;
+use crate::nn::Mlp;
+use crate::optim::{Adam, AdamConfig};
+use nalgebra::DMatrix;
+use policy_core::weights::ActionRange;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The IL graph's output ranges: v = 0.55 tanh + 0.35 in [-0.2, 0.9] m/s and omega =
+/// (pi/2) tanh (seed IL graph `prediction = tanh(o) * [0.55, pi/2] + [0.35, 0]`, §1). They
+/// also hold the expert's back-off (-0.15 m/s); RL fine-tuning must keep the same ranges.
+pub const IL_ACTIONS: [ActionRange; 2] = [
+    ActionRange { lo: -0.2, hi: 0.9 },
+    ActionRange { lo: -core::f32::consts::FRAC_PI_2, hi: core::f32::consts::FRAC_PI_2 },
+];
+
+/// Behaviour-cloning settings; defaults and their sources.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BcConfig {
+    /// Adam step size: 1e-4 (seed IL graph, ExponentialDecay that stays at 1e-4).
+    pub learning_rate: f32,
+    /// Batch size: 128 (seed IL graph's dequeue size).
+    pub batch: usize,
+    /// Optimisation steps: about 100,000 in the seed's run.
+    pub steps: usize,
+    /// Probability of keeping a unit of the first hidden layer: the seed feeds it through a
+    /// placeholder whose value is not stored [absent]; 0.9 here.
+    pub keep_probability: f32,
+    /// Fraction of trajectories held out for validation.
+    pub validation_fraction: f64,
+    /// Validation every this many steps.
+    pub log_every: usize,
+    /// Seed of the split, the batches and the dropout masks.
+    pub seed: u64,
+}
+
+impl Default for BcConfig {
+    fn default() -> Self {
+        BcConfig {
+            learning_rate: 1e-4,
+            batch: 128,
+            steps: 100_000,
+            keep_probability: 0.9,
+            validation_fraction: 0.1,
+            log_every: 1000,
+            seed: 1,
+        }
+    }
+}
+
+/// One line of the training log.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BcLog {
+    /// Steps done.
+    pub step: usize,
+    /// Mean L1 of the last training batch, physical units (mean over samples and both outputs).
+    pub train_l1: f64,
+    /// Mean L1 on the validation set.
+    pub validation_l1: f64,
+}
+
+/// Mean |prediction - target| in physical units, and its gradient with respect to the
+/// network's tanh outputs.
+fn l1(output: &DMatrix<f32>, targets: &DMatrix<f32>, actions: &[ActionRange; 2]) -> (f64, DMatrix<f32>) {
+    let n = (output.len()).max(1) as f32;
+    let mut loss = 0.0f64;
+    let grad = DMatrix::from_fn(output.nrows(), output.ncols(), |k, j| {
+        let r = &actions[k];
+        let prediction = r.denormalise(output[(k, j)]);
+        let error = prediction - targets[(k, j)];
+        loss += f64::from(error.abs());
+        error.signum() * (r.hi - r.lo) / 2.0 / n
+    });
+    (loss / f64::from(n), grad)
+}
+
+/// Columns `indices` of the dataset as (observations, actions) matrices.
+fn gather(data: &Demonstrations, indices: &[usize]) -> (DMatrix<f32>, DMatrix<f32>) {
+    let d = data.observation.observation_len();
+    let x = DMatrix::from_fn(d, indices.len(), |i, j| data.observations[indices[j] * d + i]);
+    let y = DMatrix::from_fn(2, indices.len(), |k, j| data.actions[indices[j] * 2 + k]);
+    (x, y)
+}
+
+/// Trains `net` on `data` and returns the log. The split is by trajectory, so validation
+/// episodes are never seen in training.
+pub fn train_bc(
+    net: &mut Mlp,
+    data: &Demonstrations,
+    config: BcConfig,
+    actions: [ActionRange; 2],
+) -> Vec<BcLog> {
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let bounds: Vec<(usize, usize)> = data
+        .episode_starts
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| (s, data.episode_starts.get(k + 1).copied().unwrap_or(data.len())))
+        .collect();
+    let (mut train, mut validation) = (Vec::new(), Vec::new());
+    for (k, &(s, e)) in bounds.iter().enumerate() {
+        let held_out = k > 0 && rng.random::<f64>() < config.validation_fraction;
+        (if held_out { &mut validation } else { &mut train }).extend(s..e);
+    }
+    if validation.is_empty() {
+        // Too few trajectories to hold any out: validate on the training data (and say so in
+        // the numbers, which then measure fit, not generalisation).
+        validation = train.clone();
+    }
+    let (vx, vy) = gather(data, &validation);
+    let mut adam =
+        Adam::new(net, AdamConfig { learning_rate: config.learning_rate, ..AdamConfig::default() });
+    let mut log = Vec::new();
+    for step in 1..=config.steps {
+        let batch: Vec<usize> = (0..config.batch).map(|_| train[rng.random_range(0..train.len())]).collect();
+        let (x, y) = gather(data, &batch);
+        let mut uniform = || rng.random::<f32>();
+        let forward = net.forward_with_dropout(&x, Some((0, config.keep_probability, &mut uniform)));
+        let (loss, grad) = l1(forward.output(), &y, &actions);
+        let gradients = net.backward(&forward, &grad);
+        adam.step(net, &gradients);
+        if step % config.log_every.max(1) == 0 || step == config.steps {
+            let (validation_l1, _) = l1(net.forward(&vx).output(), &vy, &actions);
+            log.push(BcLog { step, train_l1: loss, validation_l1 });
+        }
+    }
+    log
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nn::Activation;
+    use crate::params::MlpParams;
+    use policy_core::obs::ObsConfig;
+
+    /// A simple expert: v = 0.35 + 0.3 x_37, omega = 1.2 x_36 (within the IL ranges), on
+    /// random observations in [-1, 1]: 40 trajectories of 50 steps.
+    fn expert_data() -> Demonstrations {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut observations, mut actions, mut starts) = (Vec::new(), Vec::new(), Vec::new());
+        for t in 0..40 {
+            starts.push(t * 50);
+            for _ in 0..50 {
+                let obs: Vec<f32> = (0..38).map(|_| rng.random_range(-1.0..1.0)).collect();
+                actions.extend([0.35 + 0.3 * obs[37], 1.2 * obs[36]]);
+                observations.extend(obs);
+            }
+        }
+        Demonstrations {
+            observation: ObsConfig::PAPER,
+            maps: vec![],
+            seed: 5,
+            episode_starts: starts,
+            observations,
+            actions,
+        }
+    }
+
+    #[test]
+    fn behaviour_cloning_reproduces_a_simple_expert() {
+        let data = expert_data();
+        let mut net =
+            Mlp::from_params(&MlpParams::he_init(&[38, 64, 32, 2], 3), Activation::Tanh, Activation::Tanh);
+        let config = BcConfig { learning_rate: 3e-3, steps: 1500, log_every: 500, ..BcConfig::default() };
+        let log = train_bc(&mut net, &data, config, IL_ACTIONS);
+        let (first, last) = (log[0], *log.last().unwrap());
+        println!(
+            "validation L1: {:.4} after {} steps, {:.4} after {}",
+            first.validation_l1, first.step, last.validation_l1, last.step
+        );
+        // The expert's actions span 0.6 m/s in v and 2.4 rad/s in omega: a mean error of
+        // 0.05 is a few percent of that.
+        assert!(last.validation_l1 < 0.05, "{log:?}");
+        assert!(last.validation_l1 < first.validation_l1);
+        // Reproducible.
+        let mut again =
+            Mlp::from_params(&MlpParams::he_init(&[38, 64, 32, 2], 3), Activation::Tanh, Activation::Tanh);
+        assert_eq!(train_bc(&mut again, &data, config, IL_ACTIONS), log);
+    }
+}

@@ -64,8 +64,7 @@ pub fn run_policy(policy: &Policy<'_>, env: &mut Env, pair: Pair) -> (Outcome, V
     let mut path = vec![[pair.start[0], pair.start[1]]];
     loop {
         let target = env.relative_target();
-        let scan = env.scan().to_vec();
-        let (v, w) = match policy.step(&scan, target, &mut ws) {
+        let (v, w) = match policy.step(env.scan(), target, &mut ws) {
             Ok((a, _)) => (f64::from(a.v), f64::from(a.omega)),
             // The firmware stops on an error; the simulated robot does the same.
             Err(_) => (0.0, 0.0),

@@ -1,6 +1,6 @@
 //! Host-side parameters of a dense network, row-major like the weights file.
 
-use rand::{RngExt, SeedableRng};
+use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// The paper's policy: 38 inputs (36 sectors + target), 1000-300-100 tanh, 2 outputs
@@ -98,7 +98,7 @@ impl MlpParams {
 }
 
 /// A standard normal sample by the Box-Muller transform (exact, two uniforms per sample).
-fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+pub fn standard_normal(rng: &mut impl Rng) -> f64 {
     // 1 - u lies in (0, 1], so the logarithm is finite.
     let u1 = 1.0 - rng.random::<f64>();
     let u2 = rng.random::<f64>();

@@ -4,10 +4,9 @@ use super::run::{SilConfig, SilEpisode, run_episode};
 use policy_core::Policy;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::path::Path;
 use trainer::maps::resolve_map;
 use trainer::sim::env::Outcome;
-use trainer::sim::pairs::{self, EVALUATION_PAIRS, EVALUATION_SEED, Pair};
+use trainer::sim::pairs;
 use trainer::sim::world::World;
 
 /// Results on one map (or overall).
@@ -76,17 +75,6 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0.0)
 }
 
-/// The evaluation pairs of a map: the shipped set for a built-in map, otherwise drawn with
-/// the evaluation seed.
-pub fn evaluation_pairs(name: &str, world: &World) -> Result<Vec<Pair>, Box<dyn std::error::Error>> {
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs").join(format!("{name}.jsonl"));
-    if trainer::maps::builtin::find(name).is_some() && shipped.exists() {
-        Ok(pairs::read(&shipped)?)
-    } else {
-        Ok(pairs::generate(world, EVALUATION_PAIRS, EVALUATION_SEED)?)
-    }
-}
-
 /// Runs `episodes` pairs per map.
 pub fn run(
     policy: &Policy<'_>,
@@ -99,7 +87,7 @@ pub fn run(
     for name in maps {
         let map = resolve_map(name)?;
         let world = World::new(map.name.clone(), map.grid);
-        let pairs = evaluation_pairs(name, &world)?;
+        let pairs = pairs::evaluation_set(name, &world)?;
         let results: Vec<SilEpisode> = pairs
             .iter()
             .take(episodes)

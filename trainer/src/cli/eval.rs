@@ -3,7 +3,7 @@
 use super::world;
 use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
 use crate::maps::episodes::to_json_lines;
-use crate::sim::pairs::{self, EVALUATION_PAIRS, EVALUATION_SEED};
+use crate::sim::pairs::{self, EVALUATION_PAIRS};
 use policy_core::Policy;
 use std::path::{Path, PathBuf};
 
@@ -40,12 +40,7 @@ fn map_pairs(
     if let Some(path) = given {
         return Ok(pairs::read(path)?);
     }
-    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs").join(format!("{name}.jsonl"));
-    if crate::maps::builtin::find(name).is_some() && shipped.exists() {
-        Ok(pairs::read(&shipped)?)
-    } else {
-        Ok(pairs::generate(world, EVALUATION_PAIRS, EVALUATION_SEED)?)
-    }
+    pairs::evaluation_set(name, world)
 }
 
 /// Evaluates and prints.

@@ -43,11 +43,11 @@ impl Expert {
         loop {
             // The observation comes from the same scan the planner sees.
             let report = env.observe(&mut observation);
-            let scan = env.last_scan().to_vec();
+            let scan = env.last_scan();
             let pose = env.pose();
             let caster = env.world().caster();
             let behind_is_clear = |v: f64| !robot::drive(caster, pose, v, 0.0).stalled;
-            let command = planner.command(pose, env.target(), &scan, &laser, &navigation, behind_is_clear);
+            let command = planner.command(pose, env.target(), scan, &laser, &navigation, behind_is_clear);
             if report.is_ok() {
                 on_step(&observation, command);
             }

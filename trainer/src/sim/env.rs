@@ -5,8 +5,9 @@ use super::navigation::DistanceToTarget;
 use super::raycast::LaserSpec;
 use super::robot::{self, Pose};
 use super::world::{SpawnError, World};
+use crate::params::standard_normal;
 use policy_core::obs::{ObsConfig, ObsError, ObsReport, Target, observe};
-use rand::{Rng, RngExt, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
 
@@ -301,13 +302,6 @@ impl Env {
         };
         Transition { reward, cost, outcome }
     }
-}
-
-/// A standard normal sample (Box-Muller).
-fn standard_normal(rng: &mut impl Rng) -> f64 {
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 #[cfg(test)]

@@ -56,6 +56,17 @@ pub fn generate(world: &World, count: usize, seed: u64) -> Result<Vec<Pair>, Spa
     (0..count).map(|_| world.draw_pair(&mut rng).map(|(start, target)| Pair { start, target })).collect()
 }
 
+/// The evaluation pairs of map `name`: the shipped set `maps/pairs/NAME.jsonl` for a built-in
+/// map, otherwise `EVALUATION_PAIRS` drawn on `world` with `EVALUATION_SEED`.
+pub fn evaluation_set(name: &str, world: &World) -> Result<Vec<Pair>, Box<dyn std::error::Error>> {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs").join(format!("{name}.jsonl"));
+    if crate::maps::builtin::find(name).is_some() && shipped.exists() {
+        Ok(read(&shipped)?)
+    } else {
+        Ok(generate(world, EVALUATION_PAIRS, EVALUATION_SEED)?)
+    }
+}
+
 /// JSON lines, one pair per line.
 pub fn to_json_lines(pairs: &[Pair]) -> String {
     pairs.iter().map(|p| serde_json::to_string(p).expect("pairs serialise") + "\n").collect()

@@ -86,3 +86,81 @@ pub fn bench_sim(world: World, seconds: f64) -> SimBench {
         threads,
     }
 }
+
+/// Measured learning speed: one CPO iteration and behaviour-cloning steps.
+#[derive(Clone, Debug, Serialize)]
+pub struct LearnBench {
+    /// Environment steps in the measured iteration.
+    pub steps: usize,
+    /// Wall time of the iteration.
+    pub seconds_per_iteration: f64,
+    /// Its parts.
+    pub parts: crate::rl::learner::Timings,
+    /// The largest part.
+    pub bottleneck: String,
+    /// Mean wall time of one behaviour-cloning step (batch 128, forward with dropout, L1,
+    /// backward, Adam) on the same network, milliseconds.
+    pub bc_step_ms: f64,
+    /// Threads available.
+    pub threads: usize,
+}
+
+/// Runs one iteration of `config` from He initialisation, then `bc_steps` BC steps.
+pub fn bench_learn(
+    config: crate::rl::config::RlConfig,
+    bc_steps: usize,
+) -> Result<LearnBench, Box<dyn std::error::Error>> {
+    use crate::demos::Demonstrations;
+    use crate::il::{BcConfig, IL_ACTIONS, train_bc};
+    use crate::rl::learner::{Learner, fresh_value};
+    use crate::rl::run::{initial_policy, training_worlds};
+    let (policy, _) = initial_policy(&config, None)?;
+    let value = fresh_value(&config);
+    let mut learner = Learner::new(config.clone(), policy, value, training_worlds(&config)?);
+    let start = Instant::now();
+    let stats = learner.iterate(0)?;
+    let seconds_per_iteration = start.elapsed().as_secs_f64();
+    let t = stats.timings;
+    let parts = [
+        ("sampling", t.sampling),
+        ("advantages", t.advantages),
+        ("policy_gradient", t.policy_gradient),
+        ("conjugate_gradient", t.conjugate_gradient),
+        ("line_search", t.line_search),
+        ("value_fit", t.value_fit),
+    ];
+    let bottleneck = parts.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or("", |p| p.0).to_string();
+
+    // Behaviour cloning on random data of the same shape: the step's cost does not depend on
+    // the values.
+    let obs_len = learner.episode_config().observation.observation_len();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n = 4096;
+    let data = Demonstrations {
+        observation: learner.episode_config().observation,
+        maps: vec![],
+        seed: 3,
+        episode_starts: vec![0],
+        observations: (0..n * obs_len).map(|_| rng.random_range(-1.0..1.0)).collect(),
+        actions: (0..n).flat_map(|_| [0.3, 0.0]).collect(),
+    };
+    let mut net = learner.policy.net.clone();
+    let bc = BcConfig {
+        steps: bc_steps.max(1),
+        log_every: usize::MAX,
+        validation_fraction: 0.0,
+        ..BcConfig::default()
+    };
+    let start = Instant::now();
+    train_bc(&mut net, &data, bc, IL_ACTIONS);
+    // One validation pass over the 4096 samples is included; it is small next to the steps.
+    let bc_step_ms = start.elapsed().as_secs_f64() * 1e3 / bc.steps as f64;
+    Ok(LearnBench {
+        steps: stats.steps,
+        seconds_per_iteration,
+        parts: t,
+        bottleneck,
+        bc_step_ms,
+        threads: rayon::current_num_threads(),
+    })
+}

@@ -19,4 +19,5 @@ pub mod maps;
 pub mod nn;
 pub mod optim;
 pub mod params;
+pub mod rl;
 pub mod sim;

@@ -32,6 +32,8 @@ enum Command {
     /// Behaviour cloning on expert demonstrations (L1 in physical units, Adam, dropout after
     /// the first hidden layer), exported as an f32 weights file.
     Il(cli::il::IlArgs),
+    /// Reinforcement learning (CPO or TRPO), from scratch or from an IL policy (--init).
+    Rl(cli::rl::RlArgs),
     /// Evaluate a policy (an exported weights file, run through policy-core) on the fixed
     /// evaluation pairs: success / timeout / crash and, against the expert, lambda_d, lambda_t.
     Eval(cli::eval::EvalArgs),
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Export(args) => cli::export::run(args),
         Command::Eval(args) => cli::eval::eval(args),
         Command::Il(args) => cli::il::il(args),
+        Command::Rl(args) => cli::rl::rl(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

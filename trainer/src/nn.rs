@@ -20,27 +20,56 @@ pub enum Activation {
     Linear,
 }
 
+/// tanh by the odd rational minimax approximation x P(x^2) / Q(x^2) (degrees 13 / 6) that
+/// Eigen uses for float tanh (`generic_fast_tanh_float`), clamped where tanh rounds to +/-1 in
+/// f32. Branch-free, so loops over it vectorise; the libm call it replaces took most of a
+/// forward pass. Largest error against f64 tanh: 4e-7 (a test measures it).
+pub fn fast_tanh(x: f32) -> f32 {
+    const CLAMP: f32 = 7.905_311;
+    const ALPHA: [f32; 7] = [
+        4.893_524_6e-3,
+        6.372_619_3e-4,
+        1.485_722_4e-5,
+        5.122_297e-8,
+        -8.604_671_5e-11,
+        2.000_188e-13,
+        -2.760_768_5e-16,
+    ];
+    const BETA: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347e-4, 1.198_258_4e-6];
+    let x = x.clamp(-CLAMP, CLAMP);
+    let x2 = x * x;
+    let mut p = ALPHA[6];
+    for &a in ALPHA[..6].iter().rev() {
+        p = p * x2 + a;
+    }
+    let mut q = BETA[3];
+    for &b in BETA[..3].iter().rev() {
+        q = q * x2 + b;
+    }
+    x * p / q
+}
+
 impl Activation {
-    fn apply(self, z: f32) -> f32 {
+    /// Applies the activation to every value, in place.
+    fn apply_in_place(self, values: &mut [f32]) {
         match self {
-            Activation::Tanh => z.tanh(),
-            Activation::Relu => z.max(0.0),
-            Activation::Linear => z,
+            Activation::Tanh => values.iter_mut().for_each(|v| *v = fast_tanh(*v)),
+            Activation::Relu => values.iter_mut().for_each(|v| *v = v.max(0.0)),
+            Activation::Linear => {}
         }
     }
 
-    /// The derivative, from the pre-activation `z` and the activation `a`.
-    fn derivative(self, z: f32, a: f32) -> f32 {
+    /// Multiplies `grad` in place by the derivative, from the pre-activations `z` and the
+    /// activations `a` (the match is outside the loops, so they vectorise).
+    fn chain_in_place(self, grad: &mut [f32], z: &[f32], a: &[f32]) {
         match self {
-            Activation::Tanh => 1.0 - a * a,
-            Activation::Relu => {
-                if z > 0.0 {
-                    1.0
-                } else {
-                    0.0
+            Activation::Tanh => grad.iter_mut().zip(a).for_each(|(g, a)| *g *= 1.0 - a * a),
+            Activation::Relu => grad.iter_mut().zip(z).for_each(|(g, &z)| {
+                if z <= 0.0 {
+                    *g = 0.0;
                 }
-            }
-            Activation::Linear => 1.0,
+            }),
+            Activation::Linear => {}
         }
     }
 }
@@ -142,7 +171,8 @@ impl Mlp {
                 column += b;
             }
             let act = if l == last { self.output } else { self.hidden };
-            let mut a = z.map(|v| act.apply(v));
+            let mut a = z.clone();
+            act.apply_in_place(a.as_mut_slice());
             if let Some((layer, keep, uniform)) = dropout.as_mut()
                 && *layer == l
                 && l != last
@@ -175,11 +205,12 @@ impl Mlp {
             let z = &forward.pre_activations[l];
             // Through dropout: the gradient reaches only kept units, scaled like them, and the
             // derivative needs the activation before the mask.
-            let (a, upstream) = match &forward.dropout[l] {
-                Some((mask, unmasked)) => (unmasked, grad.component_mul(mask)),
-                None => (&forward.activations[l + 1], grad.clone()),
+            let upstream = std::mem::replace(&mut grad, DMatrix::zeros(0, 0));
+            let (a, mut dz) = match &forward.dropout[l] {
+                Some((mask, unmasked)) => (unmasked, upstream.component_mul(mask)),
+                None => (&forward.activations[l + 1], upstream),
             };
-            let dz = upstream.zip_zip_map(z, a, |g, z, a| g * act.derivative(z, a));
+            act.chain_in_place(dz.as_mut_slice(), z.as_slice(), a.as_slice());
             weights[l] = &dz * forward.activations[l].transpose();
             biases[l] = dz.column_sum();
             if l > 0 {
@@ -187,6 +218,139 @@ impl Mlp {
             }
         }
         Gradients { weights, biases }
+    }
+}
+
+impl Gradients {
+    /// Zero gradients shaped like `net`.
+    pub fn zeros(net: &Mlp) -> Self {
+        Gradients {
+            weights: net.weights.iter().map(|w| DMatrix::zeros(w.nrows(), w.ncols())).collect(),
+            biases: net.biases.iter().map(|b| DVector::zeros(b.len())).collect(),
+        }
+    }
+
+    /// Adds `other` to `self`.
+    pub fn add_assign(&mut self, other: &Gradients) {
+        for (a, b) in self.weights.iter_mut().zip(&other.weights) {
+            *a += b;
+        }
+        for (a, b) in self.biases.iter_mut().zip(&other.biases) {
+            *a += b;
+        }
+    }
+
+    /// The flat vector, in [`Mlp::flat`]'s order.
+    pub fn to_flat(&self) -> Vec<f64> {
+        flatten(&self.weights, &self.biases)
+    }
+
+    /// Gradients shaped like `net` from a flat vector in [`Mlp::flat`]'s order.
+    pub fn from_flat(net: &Mlp, flat: &[f64]) -> Self {
+        let mut g = Gradients::zeros(net);
+        unflatten(&mut g.weights, &mut g.biases, flat);
+        g
+    }
+}
+
+/// Every weight matrix (column-major storage order), then every bias vector.
+fn flatten(weights: &[DMatrix<f32>], biases: &[DVector<f32>]) -> Vec<f64> {
+    weights
+        .iter()
+        .flat_map(|w| w.iter())
+        .chain(biases.iter().flat_map(|b| b.iter()))
+        .map(|&v| f64::from(v))
+        .collect()
+}
+
+fn unflatten(weights: &mut [DMatrix<f32>], biases: &mut [DVector<f32>], flat: &[f64]) {
+    let mut values = flat.iter();
+    for v in weights.iter_mut().flat_map(|w| w.iter_mut()).chain(biases.iter_mut().flat_map(|b| b.iter_mut()))
+    {
+        *v = values.next().copied().unwrap_or(0.0) as f32;
+    }
+}
+
+/// Columns per chunk of the parallel passes. Fixed, so that the chunks, and the order in
+/// which their gradients are summed, do not depend on the thread count: results are
+/// reproducible on any machine with the same inputs.
+pub const CHUNK: usize = 512;
+
+impl Mlp {
+    /// All parameters as one vector: every weight matrix in nalgebra's column-major order,
+    /// then every bias.
+    pub fn flat(&self) -> Vec<f64> {
+        flatten(&self.weights, &self.biases)
+    }
+
+    /// Sets all parameters from a vector in [`Mlp::flat`]'s order.
+    pub fn set_flat(&mut self, flat: &[f64]) {
+        unflatten(&mut self.weights, &mut self.biases, flat);
+    }
+
+    /// The directional derivative of the output along the parameter direction `direction`
+    /// (forward-mode differentiation, Pearlmutter's R-operator), `outputs x batch`. With
+    /// [`Mlp::backward`] it gives exact Gauss-Newton / Fisher-vector products, J^T M J v.
+    pub fn jvp(&self, forward: &Forward, direction: &Gradients) -> DMatrix<f32> {
+        let last = self.weights.len() - 1;
+        let mut tangent: Option<DMatrix<f32>> = None;
+        for l in 0..self.weights.len() {
+            let mut dz = &direction.weights[l] * &forward.activations[l];
+            if let Some(t) = &tangent {
+                dz += &self.weights[l] * t;
+            }
+            for mut column in dz.column_iter_mut() {
+                column += &direction.biases[l];
+            }
+            let act = if l == last { self.output } else { self.hidden };
+            let (z, a) = (&forward.pre_activations[l], &forward.activations[l + 1]);
+            act.chain_in_place(dz.as_mut_slice(), z.as_slice(), a.as_slice());
+            tangent = Some(dz);
+        }
+        tangent.unwrap_or_else(|| DMatrix::zeros(0, 0))
+    }
+
+    /// [`Mlp::forward`] over fixed column chunks of `input` ([`CHUNK`]), in parallel.
+    pub fn forward_chunks(&self, input: &DMatrix<f32>) -> Vec<Forward> {
+        use rayon::prelude::*;
+        let n = input.ncols();
+        (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let start = c * CHUNK;
+                self.forward(&input.columns(start, CHUNK.min(n - start)).into_owned())
+            })
+            .collect()
+    }
+
+    /// The sum over chunks of [`Mlp::backward`], chunk `c` taking `output_gradient(c)`; summed
+    /// in chunk order.
+    pub fn backward_chunks<F>(&self, forwards: &[Forward], output_gradient: F) -> Gradients
+    where
+        F: Fn(usize, &Forward) -> DMatrix<f32> + Sync,
+    {
+        use rayon::prelude::*;
+        let parts: Vec<Gradients> =
+            forwards.par_iter().enumerate().map(|(c, f)| self.backward(f, &output_gradient(c, f))).collect();
+        let mut total = Gradients::zeros(self);
+        for part in &parts {
+            total.add_assign(part);
+        }
+        total
+    }
+
+    /// The outputs of chunked forward passes, as one `outputs x batch` matrix.
+    pub fn outputs(forwards: &[Forward]) -> DMatrix<f32> {
+        let n: usize = forwards.iter().map(|f| f.output().ncols()).sum();
+        let rows = forwards.first().map_or(0, |f| f.output().nrows());
+        let mut out = DMatrix::zeros(rows, n);
+        let mut start = 0;
+        for f in forwards {
+            let o = f.output();
+            out.columns_mut(start, o.ncols()).copy_from(o);
+            start += o.ncols();
+        }
+        out
     }
 }
 
@@ -284,6 +448,78 @@ mod tests {
             for (k, r) in reference.iter().enumerate() {
                 assert!((f64::from(out.output()[(k, j)]) - r).abs() < 1e-5);
             }
+        }
+    }
+
+    #[test]
+    fn fast_tanh_is_within_4e_7_of_tanh() {
+        let mut worst = 0.0f64;
+        for k in -200_000..=200_000 {
+            let x = k as f32 * 5e-5;
+            worst = worst.max((f64::from(fast_tanh(x)) - f64::from(x).tanh()).abs());
+        }
+        for x in [f32::MAX, 1e6, 20.0, -20.0, f32::MIN] {
+            worst = worst.max((f64::from(fast_tanh(x)) - f64::from(x).tanh()).abs());
+        }
+        println!("largest error {worst:e}");
+        assert!(worst < 4.5e-7, "{worst}");
+    }
+
+    #[test]
+    fn jvp_matches_a_central_finite_difference_of_the_output() {
+        for (hidden, output) in [(Activation::Tanh, Activation::Tanh), (Activation::Relu, Activation::Linear)]
+        {
+            let net = Mlp::from_params(&MlpParams::he_init(&[5, 7, 4, 2], 11), hidden, output);
+            let x = batch(5, 6);
+            let direction: Vec<f64> =
+                (0..net.parameter_count()).map(|k| ((k * 31 % 17) as f64 / 17.0) - 0.5).collect();
+            let jvp = net.jvp(&net.forward(&x), &Gradients::from_flat(&net, &direction));
+            let eps = 1e-3;
+            let shifted = |sign: f64| {
+                let mut n = net.clone();
+                let p: Vec<f64> =
+                    net.flat().iter().zip(&direction).map(|(p, d)| p + sign * eps * d).collect();
+                n.set_flat(&p);
+                n.forward(&x).output().clone()
+            };
+            let (plus, minus) = (shifted(1.0), shifted(-1.0));
+            for k in 0..jvp.len() {
+                let numeric = (f64::from(plus[k]) - f64::from(minus[k])) / (2.0 * eps);
+                assert!(
+                    (numeric - f64::from(jvp[k])).abs() <= 2e-3 * (1.0 + numeric.abs()),
+                    "{hidden:?} {k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn chunked_passes_equal_one_pass_and_flat_parameters_round_trip() {
+        let net = Mlp::from_params(&MlpParams::he_init(&[6, 9, 2], 3), Activation::Tanh, Activation::Tanh);
+        let mut copy = net.clone();
+        copy.set_flat(&net.flat());
+        assert_eq!(copy, net);
+        let x = batch(6, 2 * CHUNK + 37);
+        let c = DMatrix::from_fn(2, x.ncols(), |i, j| ((i + j) % 3) as f32 - 1.0);
+        let whole = net.forward(&x);
+        let chunks = net.forward_chunks(&x);
+        assert_eq!(chunks.len(), 3);
+        assert_eq!(&Mlp::outputs(&chunks), whole.output());
+        let g = net.backward(&whole, &c).to_flat();
+        let mut start = 0;
+        let starts: Vec<usize> = chunks
+            .iter()
+            .map(|f| {
+                let s = start;
+                start += f.output().ncols();
+                s
+            })
+            .collect();
+        let gc = net
+            .backward_chunks(&chunks, |k, f| c.columns(starts[k], f.output().ncols()).into_owned())
+            .to_flat();
+        for (a, b) in g.iter().zip(&gc) {
+            assert!((a - b).abs() <= 1e-4 * (1.0 + a.abs()));
         }
     }
 }

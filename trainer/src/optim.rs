@@ -1,7 +1,6 @@
 //! Adam (Kingma & Ba 2015) over an [`Mlp`]'s parameters.
 
 use crate::nn::{Gradients, Mlp};
-use nalgebra::{DMatrix, DVector};
 
 /// Adam's hyper-parameters; the defaults are the seed IL graph's (`beta1 0.9, beta2 0.999,
 /// eps 1e-8`, seed-code-facts §6).
@@ -32,17 +31,10 @@ pub struct Adam {
     steps: i32,
 }
 
-fn zeros_like(net: &Mlp) -> Gradients {
-    Gradients {
-        weights: net.weights.iter().map(|w| DMatrix::zeros(w.nrows(), w.ncols())).collect(),
-        biases: net.biases.iter().map(|b| DVector::zeros(b.len())).collect(),
-    }
-}
-
 impl Adam {
     /// Fresh moments for `net`.
     pub fn new(net: &Mlp, config: AdamConfig) -> Self {
-        Adam { config, m: zeros_like(net), v: zeros_like(net), steps: 0 }
+        Adam { config, m: Gradients::zeros(net), v: Gradients::zeros(net), steps: 0 }
     }
 
     /// One descent step along `gradients`.
@@ -82,6 +74,7 @@ mod tests {
     use super::*;
     use crate::nn::Activation;
     use crate::params::MlpParams;
+    use nalgebra::{DMatrix, DVector};
 
     #[test]
     fn the_first_step_moves_every_parameter_by_the_learning_rate_against_its_gradient() {

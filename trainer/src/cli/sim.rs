@@ -1,7 +1,8 @@
 //! `trainer scan`, `trainer bench sim`, `trainer pairs`.
 
 use super::world;
-use crate::bench::bench_sim;
+use crate::bench::{bench_learn, bench_sim};
+use crate::rl::config::RlConfig;
 use crate::sim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, generate, to_json_lines};
 use crate::sim::raycast::LaserSpec;
 use std::path::PathBuf;
@@ -56,11 +57,60 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// One CPO iteration with the paper's network from He initialisation on the training
+    /// maps, split into sampling, advantages, policy gradient, CG / Fisher-vector products,
+    /// line search and value fit; and the time of a behaviour-cloning step (batch 128).
+    Learn {
+        /// Environment steps of the iteration (seed: 60000).
+        #[arg(long, default_value_t = RlConfig::default().steps_per_iteration)]
+        steps: usize,
+        /// Fisher-vector products on every k-th sample.
+        #[arg(long, default_value_t = RlConfig::default().fisher_subsample)]
+        fisher_subsample: usize,
+        /// Behaviour-cloning steps to time.
+        #[arg(long, default_value_t = 200)]
+        bc_steps: usize,
+        /// Print JSON: {"seconds_per_iteration": .., "parts": {..}, "bc_step_ms": ..}.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs a benchmark.
 pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
-    let BenchCommand::Sim { map, seconds, json } = command;
+    let (map, seconds, json) = match command {
+        BenchCommand::Sim { map, seconds, json } => (map, seconds, json),
+        BenchCommand::Learn { steps, fisher_subsample, bc_steps, json } => {
+            let config = RlConfig {
+                steps_per_iteration: *steps,
+                fisher_subsample: *fisher_subsample,
+                ..RlConfig::default()
+            };
+            let r = bench_learn(config, *bc_steps)?;
+            if *json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                let p = &r.parts;
+                println!(
+                    "one CPO iteration, {} steps, paper network, {} threads: {:.2} s",
+                    r.steps, r.threads, r.seconds_per_iteration
+                );
+                for (name, s) in [
+                    ("sampling", p.sampling),
+                    ("advantages", p.advantages),
+                    ("policy gradient", p.policy_gradient),
+                    ("CG / Fisher-vector products", p.conjugate_gradient),
+                    ("line search", p.line_search),
+                    ("value fit", p.value_fit),
+                ] {
+                    println!("  {name:<28} {s:>7.2} s");
+                }
+                println!("  bottleneck: {}", r.bottleneck);
+                println!("behaviour-cloning step, batch 128: {:.2} ms", r.bc_step_ms);
+            }
+            return Ok(());
+        }
+    };
     let result = bench_sim(world(map)?, *seconds);
     if *json {
         println!("{}", serde_json::to_string(&result)?);

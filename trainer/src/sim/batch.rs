@@ -64,7 +64,7 @@ pub struct BatchEnv {
 
 /// The seed of environment k: SplitMix64 of the batch seed and k, so nearby seeds and
 /// indices give unrelated streams.
-fn env_seed(seed: u64, k: usize) -> u64 {
+pub(crate) fn env_seed(seed: u64, k: usize) -> u64 {
     let mut z = seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);

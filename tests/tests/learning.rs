@@ -1,0 +1,102 @@
+//! Learning end to end on a tiny configuration: expert demonstrations, behaviour cloning,
+//! export, then CPO from the IL policy (the paper's reinforced imitation), and a killed run
+//! resumed to the same result as an uninterrupted one.
+
+use std::path::Path;
+use std::sync::Arc;
+use trainer::demos::record;
+use trainer::export::{ExportSpec, export};
+use trainer::il::{BcConfig, IL_ACTIONS, train_bc};
+use trainer::nn::{Activation, Mlp};
+use trainer::params::MlpParams;
+use trainer::rl::checkpoint::Checkpoint;
+use trainer::rl::config::RlConfig;
+use trainer::rl::run::{CHECKPOINT, METRICS, METRICS_HEADER, Run};
+
+use policy_core::obs::ObsConfig;
+use policy_core::weights::{Activation as FileActivation, NumericKind, Provenance};
+
+fn tiny(iterations: usize) -> RlConfig {
+    RlConfig {
+        maps: vec!["simple".into()],
+        iterations,
+        steps_per_iteration: 1200,
+        environments: 8,
+        hidden: vec![32, 16],
+        fisher_subsample: 2,
+        checkpoint_every: 1,
+        seed: 9,
+        ..RlConfig::default()
+    }
+}
+
+/// IL on a few expert trajectories, written as an f32 weights file.
+fn il_policy(path: &Path) {
+    let world = trainer::cli::world("simple").unwrap();
+    let (data, _) = record(Arc::new(vec![world]), ObsConfig::PAPER, 4, 3, true).unwrap();
+    let mut net =
+        Mlp::from_params(&MlpParams::he_init(&[38, 32, 16, 2], 4), Activation::Tanh, Activation::Tanh);
+    let log =
+        train_bc(&mut net, &data, BcConfig { steps: 300, log_every: 100, ..BcConfig::default() }, IL_ACTIONS);
+    assert!(log.last().unwrap().train_l1.is_finite());
+    let spec = ExportSpec {
+        numeric: NumericKind::F32,
+        hidden_activation: FileActivation::Tanh,
+        observation: ObsConfig::PAPER,
+        actions: IL_ACTIONS,
+        provenance: Provenance {
+            model: "IL test",
+            recipe: "",
+            iterations: 300,
+            seed: 4,
+            git_commit: "unknown",
+        },
+        calibration: &[],
+    };
+    std::fs::write(path, export(&net.to_params(), &spec).unwrap()).unwrap();
+}
+
+/// The metrics rows without the two timing columns (wall time, steps/s).
+fn rows_without_timing(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join(METRICS)).unwrap();
+    text.lines().map(|l| l.split(',').take(14).collect::<Vec<_>>().join(",")).collect()
+}
+
+#[test]
+fn il_then_cpo_runs_and_a_resumed_run_equals_an_uninterrupted_one() {
+    let scratch = std::env::temp_dir().join(format!("rinav-learning-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).unwrap();
+    let il = scratch.join("il.postcard");
+    il_policy(&il);
+
+    let whole = scratch.join("whole");
+    let mut run = Run::start(&whole, tiny(3), Some(&il)).unwrap();
+    assert_eq!(run.learner.policy.actions, IL_ACTIONS, "RL keeps the IL action ranges");
+    run.train().unwrap();
+
+    // The same run killed after one iteration (its checkpoint), then resumed.
+    let killed = scratch.join("killed");
+    let mut first = Run::start(&killed, tiny(1), Some(&il)).unwrap();
+    first.train().unwrap();
+    let mut resumed = Run::resume(&killed).unwrap();
+    resumed.learner.config.iterations = 3;
+    resumed.train().unwrap();
+
+    let a = Checkpoint::load(&whole.join(CHECKPOINT)).unwrap();
+    let b = Checkpoint::load(&killed.join(CHECKPOINT)).unwrap();
+    assert_eq!(a.iteration, 3);
+    assert_eq!((a.policy.clone(), a.value.clone(), a.log_std), (b.policy, b.value, b.log_std));
+    let rows = rows_without_timing(&whole);
+    assert_eq!(rows, rows_without_timing(&killed));
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[0], METRICS_HEADER.split(',').take(14).collect::<Vec<_>>().join(","));
+    for row in &rows[1..] {
+        let values: Vec<f64> = row.split(',').map(|v| v.parse().unwrap()).collect();
+        assert!(values.iter().all(|v| v.is_finite()), "{row}");
+        assert!(values[2] >= 1200.0, "whole episodes past the step budget: {row}");
+        assert!((0.0..=1.0).contains(&values[3]) && (0.0..=1.0).contains(&values[4]));
+        assert!(values[9] < 0.002, "accepted steps keep KL < 0.002: {row}");
+    }
+    std::fs::remove_dir_all(&scratch).unwrap();
+}

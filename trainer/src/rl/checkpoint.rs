@@ -1,0 +1,224 @@
+//! Checkpoints: the whole state of a run between iterations, written atomically (a temporary
+//! file, then a rename), so a killed run resumes from the last complete one.
+//!
+//! Layout: the magic `RINAVCK1`, the CRC-32 (IEEE, little-endian u32) of the body, then the
+//! body in postcard. The body holds the configuration, the iterations done, the wall time so
+//! far, both networks and the log-stds. Nothing else is needed to resume: every iteration's
+//! randomness is derived from the run seed and the iteration number.
+
+use super::config::RlConfig;
+use super::gaussian::GaussianPolicy;
+use crate::nn::{Activation, Mlp};
+use crate::params::{Dense, MlpParams};
+use policy_core::crc32::crc32;
+use policy_core::weights::ActionRange;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// The first bytes of a checkpoint.
+pub const MAGIC: &[u8; 8] = b"RINAVCK1";
+
+/// A network's shape and parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NetState {
+    /// Widths, input first.
+    pub sizes: Vec<usize>,
+    /// ReLU hidden layers (else tanh).
+    pub relu: bool,
+    /// Parameters in [`Mlp::flat`]'s order.
+    pub params: Vec<f32>,
+}
+
+impl NetState {
+    /// Of a network.
+    pub fn of(net: &Mlp) -> Self {
+        let mut sizes = vec![net.weights.first().map_or(0, |w| w.ncols())];
+        sizes.extend(net.weights.iter().map(|w| w.nrows()));
+        NetState {
+            sizes,
+            relu: net.hidden == Activation::Relu,
+            params: net.flat().iter().map(|&v| v as f32).collect(),
+        }
+    }
+
+    /// The network, with output activation `output`.
+    pub fn to_mlp(&self, output: Activation) -> Result<Mlp, CheckpointError> {
+        let expected: usize = self.sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum();
+        if self.sizes.len() < 2 || expected != self.params.len() {
+            return Err(CheckpointError::Shape { sizes: self.sizes.clone(), params: self.params.len() });
+        }
+        let layers = self.sizes.windows(2).map(|w| Dense {
+            inputs: w[0],
+            weights: vec![0.0; w[0] * w[1]],
+            bias: vec![0.0; w[1]],
+        });
+        let hidden = if self.relu { Activation::Relu } else { Activation::Tanh };
+        let mut net = Mlp::from_params(&MlpParams { layers: layers.collect() }, hidden, output);
+        net.set_flat(&self.params.iter().map(|&v| f64::from(v)).collect::<Vec<_>>());
+        Ok(net)
+    }
+}
+
+/// Everything in a checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The run's settings.
+    pub config: RlConfig,
+    /// Iterations completed.
+    pub iteration: usize,
+    /// Wall time of those iterations, seconds.
+    pub elapsed_seconds: f64,
+    /// The policy's mean network (tanh output).
+    pub policy: NetState,
+    /// log sigma of (v, omega).
+    pub log_std: [f64; 2],
+    /// Action ranges of the policy's outputs.
+    pub actions: [ActionRange; 2],
+    /// The value network (linear output).
+    pub value: NetState,
+    /// Where the initial policy came from ("he" or the `--init` file and its model name).
+    pub init: String,
+}
+
+/// Why a checkpoint could not be read or written.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum CheckpointError {
+    /// Reading or writing the file.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        error: std::io::Error,
+    },
+    /// The file does not start with [`MAGIC`].
+    NotACheckpoint,
+    /// The CRC does not match: the file is damaged.
+    Corrupt {
+        /// CRC stored.
+        stored: u32,
+        /// CRC of the body.
+        computed: u32,
+    },
+    /// The body does not decode.
+    Decode(postcard::Error),
+    /// A network's parameter count does not match its sizes.
+    Shape {
+        /// Sizes stored.
+        sizes: Vec<usize>,
+        /// Parameters stored.
+        params: usize,
+    },
+}
+
+impl fmt::Display for CheckpointError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CheckpointError::Io { path, error } => write!(f, "{}: {error}", path.display()),
+            CheckpointError::NotACheckpoint => write!(f, "not a checkpoint (no {:?} magic)", "RINAVCK1"),
+            CheckpointError::Corrupt { stored, computed } => {
+                write!(f, "checkpoint damaged: CRC {computed:#010x}, stored {stored:#010x}")
+            }
+            CheckpointError::Decode(e) => write!(f, "checkpoint body does not decode: {e}"),
+            CheckpointError::Shape { sizes, params } => {
+                write!(f, "checkpoint network of sizes {sizes:?} holds {params} parameters")
+            }
+        }
+    }
+}
+
+impl std::error::Error for CheckpointError {}
+
+impl Checkpoint {
+    /// The encoded file.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, CheckpointError> {
+        let body = postcard::to_allocvec(self).map_err(CheckpointError::Decode)?;
+        let mut out = Vec::with_capacity(body.len() + 12);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&crc32(&body).to_le_bytes());
+        out.extend_from_slice(&body);
+        Ok(out)
+    }
+
+    /// Decodes a file's bytes.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, CheckpointError> {
+        if bytes.len() < 12 || &bytes[..8] != MAGIC {
+            return Err(CheckpointError::NotACheckpoint);
+        }
+        let stored = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+        let computed = crc32(&bytes[12..]);
+        if stored != computed {
+            return Err(CheckpointError::Corrupt { stored, computed });
+        }
+        let checkpoint: Checkpoint = postcard::from_bytes(&bytes[12..]).map_err(CheckpointError::Decode)?;
+        checkpoint.policy.to_mlp(Activation::Tanh)?;
+        checkpoint.value.to_mlp(Activation::Linear)?;
+        Ok(checkpoint)
+    }
+
+    /// Reads a file.
+    pub fn load(path: &Path) -> Result<Self, CheckpointError> {
+        let bytes = std::fs::read(path).map_err(|error| CheckpointError::Io { path: path.into(), error })?;
+        Self::from_bytes(&bytes)
+    }
+
+    /// Writes atomically: to `path.tmp`, flushed to disk, then renamed over `path`.
+    pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
+        let io = |error| CheckpointError::Io { path: path.into(), error };
+        let tmp = path.with_extension("tmp");
+        {
+            use std::io::Write;
+            let mut file = std::fs::File::create(&tmp).map_err(io)?;
+            file.write_all(&self.to_bytes()?).map_err(io)?;
+            file.sync_all().map_err(io)?;
+        }
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// The policy.
+    pub fn gaussian_policy(&self) -> Result<GaussianPolicy, CheckpointError> {
+        Ok(GaussianPolicy {
+            net: self.policy.to_mlp(Activation::Tanh)?,
+            log_std: self.log_std,
+            actions: self.actions,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn checkpoint() -> Checkpoint {
+        let net = Mlp::from_params(&MlpParams::he_init(&[4, 3, 2], 1), Activation::Tanh, Activation::Tanh);
+        let value =
+            Mlp::from_params(&MlpParams::he_init(&[4, 3, 1], 2), Activation::Tanh, Activation::Linear);
+        Checkpoint {
+            config: RlConfig::default(),
+            iteration: 7,
+            elapsed_seconds: 12.5,
+            policy: NetState::of(&net),
+            log_std: [-0.69, -0.29],
+            actions: [ActionRange { lo: 0.0, hi: 1.0 }, ActionRange { lo: -1.0, hi: 1.0 }],
+            value: NetState::of(&value),
+            init: "he".into(),
+        }
+    }
+
+    #[test]
+    fn round_trips_exactly_and_rejects_every_damaged_byte() {
+        let c = checkpoint();
+        let bytes = c.to_bytes().unwrap();
+        let back = Checkpoint::from_bytes(&bytes).unwrap();
+        assert_eq!(back, c);
+        let net = Mlp::from_params(&MlpParams::he_init(&[4, 3, 2], 1), Activation::Tanh, Activation::Tanh);
+        assert_eq!(back.gaussian_policy().unwrap().net, net);
+        for k in 0..bytes.len() {
+            let mut bad = bytes.clone();
+            bad[k] ^= 0x10;
+            assert!(Checkpoint::from_bytes(&bad).is_err(), "byte {k}");
+        }
+        assert!(matches!(Checkpoint::from_bytes(&bytes[..5]), Err(CheckpointError::NotACheckpoint)));
+    }
+}

@@ -1,0 +1,176 @@
+//! Sampling one iteration's batch: environments in lockstep, one network forward pass per
+//! step for all of them, Gaussian actions sent unclipped (the simulated base clamps them, as
+//! Stage does; facts §2, §10.6).
+//!
+//! Determinism: environment k of iteration i draws its episodes and its action noise from
+//! streams seeded by (iteration seed, k), and the batch is concatenated in environment order,
+//! so a batch depends on neither the thread count nor scheduling. Each environment stops after
+//! the episode that crosses its share of the step budget, so no episode is cut (the seed ends
+//! an iteration the same way, after the episode crossing 60,000 steps; facts §3).
+
+use super::gaussian::GaussianPolicy;
+use crate::sim::batch::{BatchError, env_seed};
+use crate::sim::env::{Env, EpisodeConfig, Outcome};
+use crate::sim::world::World;
+use nalgebra::DMatrix;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// One finished episode of a batch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Episode {
+    /// Index of its first step in the batch.
+    pub start: usize,
+    /// Steps.
+    pub len: usize,
+    /// The observation after the last step (for the value bootstrap of the last step).
+    pub last_observation: Vec<f32>,
+    /// Reached the target.
+    pub success: bool,
+    /// Stalled at least once (the seed's crash rate counts these).
+    pub crashed: bool,
+}
+
+/// An iteration's samples, in environment order.
+#[derive(Clone, Debug)]
+pub struct Rollout {
+    /// Observations, `obs_len x steps`.
+    pub observations: DMatrix<f32>,
+    /// Actions sent, `2 x steps`.
+    pub actions: DMatrix<f64>,
+    /// Rewards.
+    pub rewards: Vec<f64>,
+    /// Safety costs (1 on a stalled step).
+    pub costs: Vec<f64>,
+    /// Episodes, in order.
+    pub episodes: Vec<Episode>,
+}
+
+impl Rollout {
+    /// Steps in the batch.
+    pub fn len(&self) -> usize {
+        self.rewards.len()
+    }
+
+    /// Whether the batch is empty.
+    pub fn is_empty(&self) -> bool {
+        self.rewards.is_empty()
+    }
+}
+
+/// One environment's part of the batch.
+struct Worker {
+    env: Env,
+    rng: ChaCha8Rng,
+    quota: usize,
+    observation: Vec<f32>,
+    observations: Vec<f32>,
+    actions: Vec<f64>,
+    rewards: Vec<f64>,
+    costs: Vec<f64>,
+    episodes: Vec<Episode>,
+    episode_start: usize,
+    active: bool,
+}
+
+/// Added to the iteration seed for the action-noise streams, so that they differ from the
+/// episode streams of the same environment.
+const ACTION_STREAM: u64 = 0xA5A5_5A5A_0F0F_F0F0;
+
+/// Collects at least `steps` steps (whole episodes) from `environments` environments.
+pub fn collect(
+    policy: &GaussianPolicy,
+    worlds: &Arc<Vec<World>>,
+    config: EpisodeConfig,
+    environments: usize,
+    steps: usize,
+    seed: u64,
+) -> Result<Rollout, BatchError> {
+    let obs_len = config.observation.observation_len();
+    let environments = environments.max(1);
+    let quota = steps.div_ceil(environments);
+    let mut workers: Vec<Worker> = (0..environments)
+        .map(|k| Worker {
+            env: Env::new(worlds.clone(), config, env_seed(seed, k)),
+            rng: ChaCha8Rng::seed_from_u64(env_seed(seed ^ ACTION_STREAM, k)),
+            quota,
+            observation: vec![0.0; obs_len],
+            observations: Vec::with_capacity(obs_len * (quota + 300)),
+            actions: Vec::new(),
+            rewards: Vec::new(),
+            costs: Vec::new(),
+            episodes: Vec::new(),
+            episode_start: 0,
+            active: quota > 0,
+        })
+        .collect();
+    workers.par_iter_mut().try_for_each(|w| {
+        w.env.reset().map_err(BatchError::Reset)?;
+        w.env.observe(&mut w.observation).map(|_| ()).map_err(BatchError::Observation)
+    })?;
+    loop {
+        let active: Vec<usize> = (0..workers.len()).filter(|&k| workers[k].active).collect();
+        if active.is_empty() {
+            break;
+        }
+        let x = DMatrix::from_fn(obs_len, active.len(), |i, j| workers[active[j]].observation[i]);
+        let means = policy.means(policy.net.forward(&x).output());
+        for (j, &k) in active.iter().enumerate() {
+            let a = policy.sample([means[(0, j)], means[(1, j)]], &mut workers[k].rng);
+            workers[k].actions.extend(a);
+        }
+        workers.par_iter_mut().filter(|w| w.active).try_for_each(|w| w.step())?;
+    }
+    let total: usize = workers.iter().map(|w| w.rewards.len()).sum();
+    let mut rollout = Rollout {
+        observations: DMatrix::zeros(obs_len, total),
+        actions: DMatrix::zeros(2, total),
+        rewards: Vec::with_capacity(total),
+        costs: Vec::with_capacity(total),
+        episodes: Vec::new(),
+    };
+    let mut offset = 0;
+    for w in workers {
+        let n = w.rewards.len();
+        rollout.observations.columns_mut(offset, n).copy_from_slice(&w.observations);
+        rollout.actions.columns_mut(offset, n).copy_from_slice(&w.actions);
+        rollout.rewards.extend(&w.rewards);
+        rollout.costs.extend(&w.costs);
+        rollout.episodes.extend(w.episodes.into_iter().map(|e| Episode { start: e.start + offset, ..e }));
+        offset += n;
+    }
+    Ok(rollout)
+}
+
+impl Worker {
+    /// Applies the action just sampled (the last two values of `actions`) and records the
+    /// transition; at the end of an episode, resets or stops.
+    fn step(&mut self) -> Result<(), BatchError> {
+        let a = &self.actions[self.actions.len() - 2..];
+        self.observations.extend_from_slice(&self.observation);
+        let t = self.env.step(a[0], a[1]);
+        self.rewards.push(t.reward);
+        self.costs.push(t.cost);
+        self.env.observe(&mut self.observation).map_err(BatchError::Observation)?;
+        if t.done() {
+            let len = self.rewards.len() - self.episode_start;
+            self.episodes.push(Episode {
+                start: self.episode_start,
+                len,
+                last_observation: self.observation.clone(),
+                success: t.outcome == Outcome::Success,
+                crashed: self.env.crashed(),
+            });
+            self.episode_start = self.rewards.len();
+            if self.rewards.len() >= self.quota {
+                self.active = false;
+            } else {
+                self.env.reset().map_err(BatchError::Reset)?;
+                self.env.observe(&mut self.observation).map_err(BatchError::Observation)?;
+            }
+        }
+        Ok(())
+    }
+}

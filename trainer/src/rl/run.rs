@@ -1,0 +1,246 @@
+//! A training run on disk: a folder with `config.json` (the settings, for people),
+//! `metrics.csv` (one row per iteration) and `checkpoint.bin` (the latest checkpoint).
+//!
+//! A killed run resumes from its checkpoint: the rows after it are dropped from the CSV and
+//! recomputed, and since every iteration's randomness depends only on the run seed and the
+//! iteration number, the resumed run reaches exactly the state of an uninterrupted one (same
+//! thread count or not: no result depends on it).
+
+use super::checkpoint::{Checkpoint, CheckpointError, NetState};
+use super::config::RlConfig;
+use super::gaussian::GaussianPolicy;
+use super::learner::{IterationStats, Learner, architecture, fresh_value};
+use crate::export::SEED_RL_ACTIONS;
+use crate::nn::{Activation, Mlp};
+use crate::params::{Dense, MlpParams};
+use crate::sim::world::World;
+use policy_core::weights::{Activation as FileActivation, Model, NumericKind};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Columns of `metrics.csv`.
+pub const METRICS_HEADER: &str = "iteration,episodes,steps,success_rate,crash_rate,episode_length,return,\
+discounted_return,discounted_cost,kl,entropy,cpo_case,line_search_fraction,value_explained_variance,\
+wall_time_s,steps_per_s";
+
+/// File names inside a run folder.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+/// Metrics file name.
+pub const METRICS: &str = "metrics.csv";
+
+type Error = Box<dyn std::error::Error>;
+
+/// A run in progress.
+pub struct Run {
+    dir: PathBuf,
+    /// The learner.
+    pub learner: Learner,
+    /// Iterations done.
+    pub iteration: usize,
+    elapsed: f64,
+    init: String,
+}
+
+/// The initial policy: He-initialised (the seed's RL from scratch, with its RL action ranges),
+/// or the network of `init`, an exported f32 weights file (`trainer il`) or a checkpoint,
+/// keeping that network's action ranges. The log-std always starts at the configured initial
+/// std: the seed does not save it, so a jump-start resets it (facts §10.10).
+pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(GaussianPolicy, String), Error> {
+    let (observation, hidden) = architecture(config);
+    let log_std = config.initial_std.map(f64::ln);
+    let Some(path) = init else {
+        let mut sizes = vec![observation.observation_len()];
+        sizes.extend(&config.hidden);
+        sizes.push(2);
+        let net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), hidden, Activation::Tanh);
+        return Ok((GaussianPolicy { net, log_std, actions: SEED_RL_ACTIONS }, "he".into()));
+    };
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (net, actions, name) = match Checkpoint::from_bytes(&bytes) {
+        Ok(c) => (c.policy.to_mlp(Activation::Tanh)?, c.actions, format!("checkpoint {}", path.display())),
+        Err(CheckpointError::NotACheckpoint) => {
+            let model = Model::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            let h = model.header();
+            if h.numeric != NumericKind::F32 {
+                return Err(format!("{}: --init needs an f32 weights file", path.display()).into());
+            }
+            if h.observation != observation {
+                return Err(
+                    format!("{}: its observation pipeline differs from this run's", path.display()).into()
+                );
+            }
+            let file_hidden = match h.hidden_activation {
+                FileActivation::Tanh => Activation::Tanh,
+                FileActivation::Relu => Activation::Relu,
+            };
+            if file_hidden != hidden {
+                return Err(
+                    format!("{}: its hidden activation differs from this run's", path.display()).into()
+                );
+            }
+            let layers = h
+                .layer_sizes
+                .windows(2)
+                .zip(model.layers())
+                .map(|(w, l)| Dense {
+                    inputs: usize::from(w[0]),
+                    weights: le_f32(l.weights),
+                    bias: le_f32(l.bias),
+                })
+                .collect();
+            let net = Mlp::from_params(&MlpParams { layers }, hidden, Activation::Tanh);
+            (net, h.actions, format!("{} ({})", path.display(), h.provenance.model))
+        }
+        Err(e) => return Err(format!("{}: {e}", path.display()).into()),
+    };
+    let widths: Vec<usize> = net.weights.iter().map(|w| w.nrows()).collect();
+    if widths[..widths.len() - 1] != config.hidden[..] {
+        return Err(format!(
+            "{}: hidden widths {:?}, this run has {:?}",
+            path.display(),
+            &widths[..widths.len() - 1],
+            config.hidden
+        )
+        .into());
+    }
+    Ok((GaussianPolicy { net, log_std, actions }, name))
+}
+
+fn le_f32(bytes: &[u8]) -> Vec<f32> {
+    bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+}
+
+/// The training worlds of a configuration.
+pub fn training_worlds(config: &RlConfig) -> Result<Arc<Vec<World>>, Error> {
+    Ok(Arc::new(config.maps.iter().map(|m| crate::cli::world(m)).collect::<Result<Vec<_>, _>>()?))
+}
+
+impl Run {
+    /// Starts a new run in `dir` (which must not hold a checkpoint already).
+    pub fn start(dir: &Path, config: RlConfig, init: Option<&Path>) -> Result<Self, Error> {
+        if dir.join(CHECKPOINT).exists() {
+            return Err(format!("{} already holds a run: use --resume", dir.display()).into());
+        }
+        std::fs::create_dir_all(dir)?;
+        let (policy, init) = initial_policy(&config, init)?;
+        let value = fresh_value(&config);
+        let worlds = training_worlds(&config)?;
+        std::fs::write(dir.join("config.json"), serde_json::to_string_pretty(&config)?)?;
+        std::fs::write(dir.join(METRICS), format!("{METRICS_HEADER}\n"))?;
+        let learner = Learner::new(config, policy, value, worlds);
+        Ok(Run { dir: dir.into(), learner, iteration: 0, elapsed: 0.0, init })
+    }
+
+    /// Resumes the run in `dir` from its checkpoint.
+    pub fn resume(dir: &Path) -> Result<Self, Error> {
+        let c = Checkpoint::load(&dir.join(CHECKPOINT))?;
+        let worlds = training_worlds(&c.config)?;
+        let learner =
+            Learner::new(c.config.clone(), c.gaussian_policy()?, c.value.to_mlp(Activation::Linear)?, worlds);
+        // Drop the rows of iterations after the checkpoint: they are recomputed.
+        let metrics = dir.join(METRICS);
+        let text = std::fs::read_to_string(&metrics).unwrap_or_else(|_| format!("{METRICS_HEADER}\n"));
+        let kept: Vec<&str> = text
+            .lines()
+            .enumerate()
+            .filter(|(k, line)| {
+                *k == 0
+                    || line
+                        .split(',')
+                        .next()
+                        .and_then(|i| i.parse::<usize>().ok())
+                        .is_some_and(|i| i <= c.iteration)
+            })
+            .map(|(_, l)| l)
+            .collect();
+        std::fs::write(&metrics, kept.join("\n") + "\n")?;
+        Ok(Run { dir: dir.into(), learner, iteration: c.iteration, elapsed: c.elapsed_seconds, init: c.init })
+    }
+
+    /// The checkpoint of the current state.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            config: self.learner.config.clone(),
+            iteration: self.iteration,
+            elapsed_seconds: self.elapsed,
+            policy: NetState::of(&self.learner.policy.net),
+            log_std: self.learner.policy.log_std,
+            actions: self.learner.policy.actions,
+            value: NetState::of(&self.learner.value),
+            init: self.init.clone(),
+        }
+    }
+
+    /// Runs iterations until `config.iterations` are done, writing a CSV row per iteration and
+    /// a checkpoint every `checkpoint_every` iterations and at the end. A progress bar with an
+    /// ETA goes to a terminal; otherwise one line per iteration goes to stderr.
+    pub fn train(&mut self) -> Result<(), Error> {
+        let total = self.learner.config.iterations;
+        let bar = if std::io::stderr().is_terminal() {
+            indicatif::ProgressBar::new(total as u64)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}",
+            )?
+            .progress_chars("=> "),
+        );
+        bar.set_position(self.iteration as u64);
+        let mut csv = std::fs::OpenOptions::new().append(true).open(self.dir.join(METRICS))?;
+        while self.iteration < total {
+            let clock = Instant::now();
+            let stats = self.learner.iterate(self.iteration)?;
+            let seconds = clock.elapsed().as_secs_f64();
+            self.elapsed += seconds;
+            self.iteration += 1;
+            writeln!(csv, "{}", row(self.iteration, &stats, self.elapsed, stats.steps as f64 / seconds))?;
+            csv.flush()?;
+            let summary = format!(
+                "success {:.2} crash {:.2} J_C {:.2} case {} kl {:.4} {:.1} s/it",
+                stats.success_rate,
+                stats.crash_rate,
+                stats.discounted_cost,
+                stats.case as u8,
+                stats.kl,
+                seconds
+            );
+            if bar.is_hidden() {
+                eprintln!("iteration {}/{total}: {summary}", self.iteration);
+            }
+            bar.set_message(summary);
+            bar.set_position(self.iteration as u64);
+            let every = self.learner.config.checkpoint_every.max(1);
+            if self.iteration % every == 0 || self.iteration == total {
+                self.checkpoint().save(&self.dir.join(CHECKPOINT))?;
+            }
+        }
+        bar.finish();
+        Ok(())
+    }
+}
+
+/// One CSV row, in [`METRICS_HEADER`]'s order.
+pub fn row(iteration: usize, s: &IterationStats, wall: f64, steps_per_s: f64) -> String {
+    format!(
+        "{iteration},{},{},{:.4},{:.4},{:.2},{:.4},{:.4},{:.4},{:.6},{:.4},{},{:.4},{:.4},{:.2},{:.0}",
+        s.episodes,
+        s.steps,
+        s.success_rate,
+        s.crash_rate,
+        s.episode_length,
+        s.mean_return,
+        s.discounted_return,
+        s.discounted_cost,
+        s.kl,
+        s.entropy,
+        s.case as u8,
+        s.line_search_fraction,
+        s.value_explained_variance,
+        wall,
+        steps_per_s
+    )
+}

@@ -6,7 +6,8 @@
 //! - [`nn`]: batched forward and backward passes on nalgebra (the start of the learning side);
 //! - [`eval`]: policies on fixed pairs, against the expert;
 //! - [`params`], [`export`]: host-side network parameters and their export to weights files
-//!   through `policy-core`'s encoder and quantiser.
+//!   through `policy-core`'s encoder and quantiser;
+//! - [`plot`]: PNG training curves and evaluation bars (the paper's Fig. 4 and Fig. 6).
 
 pub mod bench;
 pub mod cli;
@@ -19,5 +20,6 @@ pub mod maps;
 pub mod nn;
 pub mod optim;
 pub mod params;
+pub mod plot;
 pub mod rl;
 pub mod sim;

@@ -39,6 +39,10 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(cli::export::ExportArgs),
+    /// PNG plots: training curves (success and crash rates, the paper's Fig. 4) and
+    /// evaluation bars (success / timeout / crash, Fig. 6).
+    #[command(subcommand)]
+    Plot(cli::plot::PlotCommand),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +57,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => cli::eval::eval(args),
         Command::Il(args) => cli::il::il(args),
         Command::Rl(args) => cli::rl::rl(args),
+        Command::Plot(command) => cli::plot::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

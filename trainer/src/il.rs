@@ -131,6 +131,45 @@ pub fn train_bc(
     log
 }
 
+/// Behaviour cloning from scratch and export, the whole IL stage: a He-initialised network
+/// (`hidden` widths, tanh or ReLU trunk, tanh output in [`IL_ACTIONS`]) on `data`'s
+/// observation pipeline, trained by [`train_bc`], returned as an f32 weights file with its
+/// training log. The recipe string and the name go into the file's provenance.
+pub fn clone_to_weights(
+    data: &Demonstrations,
+    hidden: &[usize],
+    relu: bool,
+    config: BcConfig,
+    name: &str,
+    recipe: &str,
+) -> Result<(Vec<u8>, Vec<BcLog>), crate::export::ExportError> {
+    use crate::export::{ExportSpec, export};
+    use crate::nn::Activation;
+    use crate::params::MlpParams;
+    use policy_core::weights::{ACTIONS, Activation as FileActivation, NumericKind, Provenance};
+    let mut sizes = vec![data.observation.observation_len()];
+    sizes.extend(hidden);
+    sizes.push(ACTIONS);
+    let activation = if relu { Activation::Relu } else { Activation::Tanh };
+    let mut net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), activation, Activation::Tanh);
+    let log = train_bc(&mut net, data, config, IL_ACTIONS);
+    let spec = ExportSpec {
+        numeric: NumericKind::F32,
+        hidden_activation: if relu { FileActivation::Relu } else { FileActivation::Tanh },
+        observation: data.observation,
+        actions: IL_ACTIONS,
+        provenance: Provenance {
+            model: name,
+            recipe,
+            iterations: config.steps as u32,
+            seed: config.seed,
+            git_commit: "unknown",
+        },
+        calibration: &[],
+    };
+    Ok((export(&net.to_params(), &spec)?, log))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -23,3 +23,4 @@ pub mod params;
 pub mod plot;
 pub mod rl;
 pub mod sim;
+pub mod zoo;

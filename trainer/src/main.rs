@@ -34,6 +34,8 @@ enum Command {
     Il(cli::il::IlArgs),
     /// Reinforcement learning (CPO or TRPO), from scratch or from an IL policy (--init).
     Rl(cli::rl::RlArgs),
+    /// Train a model of the paper's Table II by name (demos, IL, RL, export); --list.
+    Zoo(cli::zoo::ZooArgs),
     /// Evaluate a policy (an exported weights file, run through policy-core) on the fixed
     /// evaluation pairs: success / timeout / crash and, against the expert, lambda_d, lambda_t.
     Eval(cli::eval::EvalArgs),
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => cli::eval::eval(args),
         Command::Il(args) => cli::il::il(args),
         Command::Rl(args) => cli::rl::rl(args),
+        Command::Zoo(args) => cli::zoo::zoo(args),
         Command::Plot(command) => cli::plot::run(command),
     };
     match result {

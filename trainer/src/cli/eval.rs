@@ -4,13 +4,17 @@ use super::world;
 use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
 use crate::maps::episodes::to_json_lines;
 use crate::sim::pairs::{self, EVALUATION_PAIRS};
+use crate::rl::checkpoint::{Checkpoint, CheckpointError};
+use crate::rl::export::export_checkpoint;
 use policy_core::Policy;
+use policy_core::weights::NumericKind;
 use std::path::{Path, PathBuf};
 
 /// `trainer eval`.
 #[derive(clap::Args)]
 pub struct EvalArgs {
-    /// Policy: an exported weights file (f32 or int8), run through policy-core.
+    /// Policy: an exported weights file (f32 or int8), run through policy-core, or a
+    /// `trainer rl` checkpoint (its mean action, through its f32 export).
     #[arg(long)]
     pub policy: PathBuf,
     /// Maps: built-in names or map_server YAML files, comma-separated.
@@ -49,6 +53,13 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         return Err("--pairs needs exactly one map in --maps".into());
     }
     let bytes = std::fs::read(&args.policy).map_err(|e| format!("{}: {e}", args.policy.display()))?;
+    // A checkpoint runs as its f32 export: the mean action, through policy-core, whose
+    // forward pass agrees with the host network within 1e-5.
+    let bytes = match Checkpoint::from_bytes(&bytes) {
+        Ok(c) => export_checkpoint(&c, NumericKind::F32, "checkpoint", "unknown")?,
+        Err(CheckpointError::NotACheckpoint) => bytes,
+        Err(e) => return Err(format!("{}: {e}", args.policy.display()).into()),
+    };
     let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
     let mut report = EvalReport::default();
     let mut all: Vec<Evaluated> = Vec::new();

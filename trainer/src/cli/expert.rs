@@ -103,6 +103,9 @@ pub struct DemosArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Record the V2R-style observation (10 laser sectors) instead of the paper's 36.
+    #[arg(long)]
+    pub v2r: bool,
     /// Output dataset file.
     #[arg(long)]
     pub out: PathBuf,
@@ -127,7 +130,8 @@ pub fn demos(args: &DemosArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     let worlds: Vec<World> = maps.iter().map(|m| world(m)).collect::<Result<_, _>>()?;
-    let (data, failed) = record(Arc::new(worlds), ObsConfig::PAPER, trajectories, args.seed, false)?;
+    let observation = if args.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
+    let (data, failed) = record(Arc::new(worlds), observation, trajectories, args.seed, false)?;
     data.save(&args.out)?;
     eprintln!(
         "wrote {} trajectories ({} steps) to {}; {failed} expert attempts failed and were dropped",

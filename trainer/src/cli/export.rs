@@ -5,6 +5,9 @@ use crate::params::MlpParams;
 use clap::ValueEnum;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
+use super::il::write_atomically;
+use crate::rl::checkpoint::Checkpoint;
+use crate::rl::export::export_checkpoint;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -33,9 +36,14 @@ pub enum Init {
 
 #[derive(clap::Args)]
 pub struct ExportArgs {
-    /// Where the parameters come from.
-    #[arg(long, value_enum)]
-    pub init: Init,
+    /// Where the parameters come from (or give --checkpoint).
+    #[arg(long, value_enum, required_unless_present = "checkpoint", conflicts_with = "checkpoint")]
+    pub init: Option<Init>,
+    /// Export the policy of this checkpoint (`trainer rl`'s `RUN/checkpoint.bin`); int8 is
+    /// calibrated on observations the policy meets in the simulator. --hidden,
+    /// --observation and --seed then come from the checkpoint.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
     /// Hidden layer widths, comma-separated (the paper's network: 1000,300,100).
     #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
     pub hidden: Vec<usize>,
@@ -61,7 +69,7 @@ pub struct ExportArgs {
 }
 
 /// The checkout's commit, with "-dirty" when the work tree has changes; "unknown" outside git.
-fn current_commit() -> String {
+pub fn current_commit() -> String {
     let git = |args: &[&str]| {
         std::process::Command::new("git")
             .args(args)
@@ -78,11 +86,24 @@ fn current_commit() -> String {
 }
 
 pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let observation = match (args.init, args.observation) {
+    let numeric = match args.numeric {
+        Numeric::F32 => NumericKind::F32,
+        Numeric::Int8 => NumericKind::Int8,
+    };
+    let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
+    let Some(init) = args.init else {
+        let path = args.checkpoint.as_ref().ok_or("give --init or --checkpoint")?;
+        let c = Checkpoint::load(path)?;
+        let file = export_checkpoint(&c, numeric, &args.name, &git_commit)?;
+        write_atomically(&args.out, &file)?;
+        eprintln!("wrote {} ({} bytes, iteration {})", args.out.display(), file.len(), c.iteration);
+        return Ok(());
+    };
+    let observation = match (init, args.observation) {
         (Init::Homing, _) | (_, Observation::Paper) => ObsConfig::PAPER,
         (_, Observation::V2r) => ObsConfig::V2R,
     };
-    let (params, recipe) = match args.init {
+    let (params, recipe) = match init {
         Init::He => {
             let mut sizes = vec![observation.observation_len()];
             sizes.extend(&args.hidden);
@@ -91,12 +112,8 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
         Init::Homing => (MlpParams::homing_baseline(), "homing-baseline".to_string()),
     };
-    let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
     let spec = ExportSpec {
-        numeric: match args.numeric {
-            Numeric::F32 => NumericKind::F32,
-            Numeric::Int8 => NumericKind::Int8,
-        },
+        numeric,
         hidden_activation: Activation::Tanh,
         observation,
         actions: SEED_RL_ACTIONS,
@@ -110,9 +127,7 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         calibration: &[],
     };
     let file = export(&params, &spec)?;
-    let tmp = args.out.with_extension("tmp");
-    std::fs::write(&tmp, &file)?;
-    std::fs::rename(&tmp, &args.out)?;
+    write_atomically(&args.out, &file)?;
     eprintln!("wrote {} ({} bytes)", args.out.display(), file.len());
     Ok(())
 }

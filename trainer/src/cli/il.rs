@@ -1,11 +1,7 @@
 //! `trainer il`: behaviour cloning on a demonstrations file, exported as an f32 weights file.
 
 use crate::demos::Demonstrations;
-use crate::export::{ExportSpec, export};
-use crate::il::{BcConfig, IL_ACTIONS, train_bc};
-use crate::nn::{Activation, Mlp};
-use crate::params::MlpParams;
-use policy_core::weights::{ACTIONS, Activation as FileActivation, NumericKind, Provenance};
+use crate::il::{BcConfig, clone_to_weights};
 use std::path::PathBuf;
 
 /// `trainer il`.
@@ -35,6 +31,9 @@ pub struct IlArgs {
     /// Validation every N steps.
     #[arg(long, default_value_t = BcConfig::default().log_every)]
     pub log_every: usize,
+    /// ReLU hidden layers (the V2R-style trunk, with --hidden 512,512,512) instead of tanh.
+    #[arg(long)]
+    pub relu: bool,
     /// Seed of the initialisation, split, batches and dropout.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -43,11 +42,6 @@ pub struct IlArgs {
 /// Trains and exports.
 pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
     let data = Demonstrations::load(&args.demos)?;
-    let mut sizes = vec![data.observation.observation_len()];
-    sizes.extend(&args.hidden);
-    sizes.push(ACTIONS);
-    let mut net =
-        Mlp::from_params(&MlpParams::he_init(&sizes, args.seed), Activation::Tanh, Activation::Tanh);
     let config = BcConfig {
         learning_rate: args.learning_rate,
         batch: args.batch,
@@ -58,13 +52,6 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
         ..BcConfig::default()
     };
     eprintln!("{} pairs in {} trajectories from {:?}", data.len(), data.trajectories(), data.maps);
-    let log = train_bc(&mut net, &data, config, IL_ACTIONS);
-    for entry in &log {
-        eprintln!(
-            "step {:>7}: train L1 {:.4}, validation L1 {:.4}",
-            entry.step, entry.train_l1, entry.validation_l1
-        );
-    }
     let name = args.demos.file_stem().map_or("il".to_string(), |s| format!("IL {}", s.to_string_lossy()));
     let recipe = format!(
         "il demos={} steps={} lr={} batch={} keep={}",
@@ -74,24 +61,21 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
         args.batch,
         args.keep
     );
-    let spec = ExportSpec {
-        numeric: NumericKind::F32,
-        hidden_activation: FileActivation::Tanh,
-        observation: data.observation,
-        actions: IL_ACTIONS,
-        provenance: Provenance {
-            model: &name,
-            recipe: &recipe,
-            iterations: args.steps as u32,
-            seed: args.seed,
-            git_commit: "unknown",
-        },
-        calibration: &[],
-    };
-    let file = export(&net.to_params(), &spec)?;
-    let tmp = args.out.with_extension("tmp");
-    std::fs::write(&tmp, &file)?;
-    std::fs::rename(&tmp, &args.out)?;
+    let (file, log) = clone_to_weights(&data, &args.hidden, args.relu, config, &name, &recipe)?;
+    for entry in &log {
+        eprintln!(
+            "step {:>7}: train L1 {:.4}, validation L1 {:.4}",
+            entry.step, entry.train_l1, entry.validation_l1
+        );
+    }
+    write_atomically(&args.out, &file)?;
     eprintln!("wrote {} ({} bytes)", args.out.display(), file.len());
     Ok(())
+}
+
+/// Writes `bytes` to `path.tmp`, then renames it over `path`.
+pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
 }

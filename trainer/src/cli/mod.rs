@@ -7,6 +7,7 @@ pub mod il;
 pub mod plot;
 pub mod rl;
 pub mod sim;
+pub mod zoo;
 
 use crate::maps::resolve_map;
 use crate::sim::world::World;

@@ -12,6 +12,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod cpo;
 pub mod gae;
+pub mod export;
 pub mod gaussian;
 pub mod learner;
 pub mod rollout;

@@ -1,0 +1,50 @@
+//! `trainer zoo`: the paper's Table II models by name.
+
+use crate::zoo::{Budget, RECIPES, find};
+use std::path::PathBuf;
+
+/// `trainer zoo`.
+#[derive(clap::Args)]
+pub struct ZooArgs {
+    /// The model, e.g. c1000+CPO (see --list).
+    #[arg(required_unless_present = "list")]
+    pub name: Option<String>,
+    /// List the recipes and the paper's results.
+    #[arg(long)]
+    pub list: bool,
+    /// Folder of the model: demos.rids, il.postcard, rl/, policy-f32.postcard. An existing
+    /// folder is resumed.
+    #[arg(long, required_unless_present = "list")]
+    pub out: Option<PathBuf>,
+    /// Behaviour-cloning steps (seed: about 100,000).
+    #[arg(long, default_value_t = Budget::default().il_steps)]
+    pub il_steps: usize,
+    /// RL iterations (seed: 1000).
+    #[arg(long, default_value_t = Budget::default().iterations)]
+    pub iterations: usize,
+    /// Environment steps per RL iteration (seed: 60000).
+    #[arg(long, default_value_t = Budget::default().steps_per_iteration)]
+    pub steps: usize,
+    /// Seed of every stage.
+    #[arg(long, default_value_t = Budget::default().seed)]
+    pub seed: u64,
+}
+
+/// Lists or trains.
+pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if args.list {
+        println!("{:<20} {:<10} {:<34} {:<6} paper success/timeout/crash %", "name", "IL demos", "RL", "arch");
+        for r in RECIPES {
+            let rl = r.rl.map_or("-".to_string(), |s| {
+                format!("{:?} {:?} c={} on {}", s.algorithm, s.reward, s.collision_penalty, s.maps.join(","))
+            });
+            let arch = if r.v2r { "V2R" } else { "paper" };
+            println!("{:<20} {:<10} {:<34} {:<6} {}", r.name, r.demos.unwrap_or("-"), rl, arch, r.paper);
+        }
+        return Ok(());
+    }
+    let name = args.name.as_deref().ok_or("give a recipe name (see --list)")?;
+    let recipe = find(name).ok_or_else(|| format!("unknown recipe {name} (see trainer zoo --list)"))?;
+    let out = args.out.as_ref().ok_or("give --out")?;
+    recipe.train(out, Budget { il_steps: args.il_steps, iterations: args.iterations, steps_per_iteration: args.steps, seed: args.seed })
+}

@@ -1,0 +1,241 @@
+//! The model recipes of the paper's Table II (Pfeiffer et al. 2018) by name, and the pipeline
+//! that trains one: expert demonstrations, behaviour cloning, then CPO or TRPO from the IL
+//! policy (or from scratch), then export.
+//!
+//! A recipe's folder holds `demos.rids`, `il.postcard`, `rl/` (a `trainer rl` run folder) and
+//! `policy-f32.postcard`. Each stage is skipped when its output exists and the RL stage
+//! resumes from its checkpoint, so an interrupted `trainer zoo` continues where it stopped.
+
+use crate::cli::expert::RECIPES as DEMO_RECIPES;
+use crate::demos::{Demonstrations, record};
+use crate::il::{BcConfig, clone_to_weights};
+use crate::rl::checkpoint::Checkpoint;
+use crate::rl::config::{Algorithm, Reward, RlConfig};
+use crate::rl::export::export_checkpoint;
+use crate::rl::run::{CHECKPOINT, Run};
+use policy_core::obs::ObsConfig;
+use policy_core::weights::NumericKind;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The RL stage of a recipe.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlStage {
+    /// CPO or TRPO.
+    pub algorithm: Algorithm,
+    /// Reward shaping.
+    pub reward: Reward,
+    /// Collision penalty (TRPO).
+    pub collision_penalty: f64,
+    /// Training maps.
+    pub maps: &'static [&'static str],
+}
+
+/// A model of Table II.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Recipe {
+    /// The paper's name.
+    pub name: &'static str,
+    /// Demonstration set (`trainer demos --recipe`), when the model is pre-trained by IL.
+    pub demos: Option<&'static str>,
+    /// RL fine-tuning, when there is any.
+    pub rl: Option<RlStage>,
+    /// The V2R-style architecture (10 sectors, 3 x 512 ReLU).
+    pub v2r: bool,
+    /// The paper's result on its test maps (success / timeout / crash %), facts §7.
+    pub paper: &'static str,
+}
+
+/// The seed's three training rooms (TM-123).
+const TM123: &[&str] = &["tm1", "tm2", "tm3"];
+
+const fn cpo(reward: Reward) -> Option<RlStage> {
+    Some(RlStage { algorithm: Algorithm::Cpo, reward, collision_penalty: 0.0, maps: TM123 })
+}
+
+const fn trpo(reward: Reward, penalty: f64, maps: &'static [&'static str]) -> Option<RlStage> {
+    Some(RlStage { algorithm: Algorithm::Trpo, reward, collision_penalty: penalty, maps })
+}
+
+/// Every recipe.
+pub const RECIPES: &[Recipe] = &[
+    Recipe { name: "s10+CPO_sparse", demos: Some("s10"), rl: cpo(Reward::Sparse), v2r: false, paper: "67 / 10 / 23" },
+    Recipe { name: "s10+CPO_eucl", demos: Some("s10"), rl: cpo(Reward::Euclidean), v2r: false, paper: "66 / 12 / 22" },
+    Recipe { name: "s10+CPO", demos: Some("s10"), rl: cpo(Reward::Shortest), v2r: false, paper: "68.5 / 11 / 20.5" },
+    Recipe { name: "s1000+CPO", demos: Some("s1000"), rl: cpo(Reward::Shortest), v2r: false, paper: "72.5 / 10.5 / 17" },
+    Recipe { name: "123_1500+CPO", demos: Some("123_1500"), rl: cpo(Reward::Shortest), v2r: false, paper: "75.5 / 9 / 15.5" },
+    Recipe { name: "c1000+CPO", demos: Some("c1000"), rl: cpo(Reward::Shortest), v2r: false, paper: "79 / 8.5 / 12.5" },
+    Recipe {
+        name: "s1000+TRPO_c0.1",
+        demos: Some("s1000"),
+        rl: trpo(Reward::Shortest, 0.1, TM123),
+        v2r: false,
+        paper: "67 / 16 / 17",
+    },
+    Recipe {
+        name: "s1000+TRPO_c1.0",
+        demos: Some("s1000"),
+        rl: trpo(Reward::Shortest, 1.0, TM123),
+        v2r: false,
+        paper: "69.5 / 24 / 6.5",
+    },
+    Recipe { name: "IL_s10", demos: Some("s10"), rl: None, v2r: false, paper: "18 / 8 / 74" },
+    Recipe { name: "IL_c1000", demos: Some("c1000"), rl: None, v2r: false, paper: "44 / 33.5 / 22.5" },
+    Recipe {
+        name: "CPO1",
+        demos: None,
+        rl: Some(RlStage { algorithm: Algorithm::Cpo, reward: Reward::Shortest, collision_penalty: 0.0, maps: &["tm1"] }),
+        v2r: false,
+        paper: "49.5 / 15.5 / 35",
+    },
+    Recipe { name: "CPO123", demos: None, rl: cpo(Reward::Shortest), v2r: false, paper: "65.5 / 14.5 / 20" },
+    Recipe { name: "CPO123_sparse", demos: None, rl: cpo(Reward::Sparse), v2r: false, paper: "4.5 / 66.5 / 29" },
+    Recipe {
+        name: "TRPO123_c0.1",
+        demos: None,
+        rl: trpo(Reward::Shortest, 0.1, TM123),
+        v2r: false,
+        paper: "19 / 67.5 / 13.5",
+    },
+    Recipe { name: "V2R_1.0", demos: None, rl: trpo(Reward::Euclidean, 1.0, TM123), v2r: true, paper: "59 / 8.5 / 32.5" },
+    Recipe { name: "c1000_V2R+CPO_V2R", demos: Some("c1000"), rl: cpo(Reward::Shortest), v2r: true, paper: "89 / 3.5 / 7.5" },
+];
+
+/// The recipe called `name`.
+pub fn find(name: &str) -> Option<&'static Recipe> {
+    RECIPES.iter().find(|r| r.name == name)
+}
+
+/// What may be shortened for a quick run (defaults: the seed's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Behaviour-cloning steps (seed: about 100,000).
+    pub il_steps: usize,
+    /// RL iterations (seed: 1000).
+    pub iterations: usize,
+    /// Environment steps per iteration (seed: 60,000).
+    pub steps_per_iteration: usize,
+    /// Seed of every stage.
+    pub seed: u64,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        let rl = RlConfig::default();
+        Budget {
+            il_steps: BcConfig::default().steps,
+            iterations: rl.iterations,
+            steps_per_iteration: rl.steps_per_iteration,
+            seed: rl.seed,
+        }
+    }
+}
+
+impl Recipe {
+    /// Hidden widths: the paper's 1000-300-100 tanh, or V2R's 3 x 512 ReLU.
+    pub fn hidden(&self) -> Vec<usize> {
+        if self.v2r { vec![512, 512, 512] } else { vec![1000, 300, 100] }
+    }
+
+    /// The RL settings of this recipe.
+    pub fn rl_config(&self, stage: RlStage, budget: Budget) -> RlConfig {
+        RlConfig {
+            algorithm: stage.algorithm,
+            reward: stage.reward,
+            collision_penalty: stage.collision_penalty,
+            maps: stage.maps.iter().map(|m| m.to_string()).collect(),
+            iterations: budget.iterations,
+            steps_per_iteration: budget.steps_per_iteration,
+            hidden: self.hidden(),
+            v2r: self.v2r,
+            seed: budget.seed,
+            ..RlConfig::default()
+        }
+    }
+
+    /// Trains the recipe into `dir`, resuming whatever is there.
+    pub fn train(&self, dir: &Path, budget: Budget) -> Result<(), Box<dyn std::error::Error>> {
+        std::fs::create_dir_all(dir)?;
+        let observation = if self.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
+        let il = dir.join("il.postcard");
+        if let Some(set) = self.demos {
+            let demos = dir.join("demos.rids");
+            if !demos.exists() {
+                let (_, maps, n) = DEMO_RECIPES.iter().find(|r| r.0 == set).ok_or("unknown demonstration set")?;
+                let worlds = maps.iter().map(|m| crate::cli::world(m)).collect::<Result<Vec<_>, _>>()?;
+                eprintln!("{}: recording {n} expert trajectories ({set})", self.name);
+                let (data, _) = record(Arc::new(worlds), observation, *n, budget.seed, false)?;
+                data.save(&demos)?;
+            }
+            if !il.exists() {
+                let data = Demonstrations::load(&demos)?;
+                eprintln!("{}: behaviour cloning, {} steps on {} pairs", self.name, budget.il_steps, data.len());
+                let config = BcConfig { steps: budget.il_steps, seed: budget.seed, ..BcConfig::default() };
+                let recipe = format!("zoo {} il steps={}", self.name, budget.il_steps);
+                let name = format!("IL {set}");
+                let (file, log) = clone_to_weights(&data, &self.hidden(), self.v2r, config, &name, &recipe)?;
+                if let Some(last) = log.last() {
+                    eprintln!("{}: validation L1 {:.4}", self.name, last.validation_l1);
+                }
+                crate::cli::il::write_atomically(&il, &file)?;
+            }
+        }
+        let out = dir.join("policy-f32.postcard");
+        let Some(stage) = self.rl else {
+            std::fs::copy(&il, &out)?;
+            return Ok(());
+        };
+        let run_dir = dir.join("rl");
+        let mut run = if run_dir.join(CHECKPOINT).exists() {
+            let mut run = Run::resume(&run_dir)?;
+            run.learner.config.iterations = run.learner.config.iterations.max(budget.iterations);
+            run
+        } else {
+            Run::start(&run_dir, self.rl_config(stage, budget), self.demos.map(|_| il.as_path()))?
+        };
+        run.train()?;
+        let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
+        let file = export_checkpoint(&checkpoint, NumericKind::F32, self.name, &crate::cli::export::current_commit())?;
+        crate::cli::il::write_atomically(&out, &file)?;
+        eprintln!("{}: wrote {}", self.name, out.display());
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_table_ii_model_is_there_once_with_a_valid_demonstration_set() {
+        let names = [
+            "s10+CPO_sparse",
+            "s10+CPO_eucl",
+            "s10+CPO",
+            "s1000+CPO",
+            "123_1500+CPO",
+            "c1000+CPO",
+            "s1000+TRPO_c0.1",
+            "s1000+TRPO_c1.0",
+            "IL_s10",
+            "IL_c1000",
+            "CPO1",
+            "CPO123",
+            "CPO123_sparse",
+            "TRPO123_c0.1",
+            "V2R_1.0",
+            "c1000_V2R+CPO_V2R",
+        ];
+        assert_eq!(RECIPES.len(), names.len());
+        for name in names {
+            let r = find(name).unwrap_or_else(|| panic!("{name}"));
+            assert!(r.demos.is_some() || r.rl.is_some(), "{name} trains something");
+            if let Some(set) = r.demos {
+                assert!(DEMO_RECIPES.iter().any(|d| d.0 == set), "{name}: {set}");
+            }
+            if let Some(stage) = r.rl {
+                assert_eq!(stage.algorithm == Algorithm::Trpo, stage.collision_penalty > 0.0, "{name}");
+            }
+        }
+    }
+}

@@ -3,7 +3,7 @@
 //! the first hidden layer, a validation split by trajectory (seed-code-facts §6).
 
 use crate::demos::Demonstrations;
-use crate::nn::Mlp;
+use crate::nn::{Mlp, dropout_mask};
 use crate::optim::{Adam, AdamConfig};
 use nalgebra::DMatrix;
 use policy_core::weights::ActionRange;
@@ -63,10 +63,16 @@ pub struct BcLog {
     pub validation_l1: f64,
 }
 
-/// Mean |prediction - target| in physical units, and its gradient with respect to the
-/// network's tanh outputs.
-fn l1(output: &DMatrix<f32>, targets: &DMatrix<f32>, actions: &[ActionRange; 2]) -> (f64, DMatrix<f32>) {
-    let n = (output.len()).max(1) as f32;
+/// Sum of |prediction - target| in physical units, and the gradient of that sum divided by
+/// `values` (the number of values in the whole batch) with respect to the network's tanh
+/// outputs.
+fn l1(
+    output: &DMatrix<f32>,
+    targets: &DMatrix<f32>,
+    actions: &[ActionRange; 2],
+    values: usize,
+) -> (f64, DMatrix<f32>) {
+    let n = values.max(1) as f32;
     let mut loss = 0.0f64;
     let grad = DMatrix::from_fn(output.nrows(), output.ncols(), |k, j| {
         let r = &actions[k];
@@ -75,7 +81,7 @@ fn l1(output: &DMatrix<f32>, targets: &DMatrix<f32>, actions: &[ActionRange; 2])
         loss += f64::from(error.abs());
         error.signum() * (r.hi - r.lo) / 2.0 / n
     });
-    (loss / f64::from(n), grad)
+    (loss, grad)
 }
 
 /// Columns `indices` of the dataset as (observations, actions) matrices.
@@ -119,12 +125,25 @@ pub fn train_bc(
         let batch: Vec<usize> = (0..config.batch).map(|_| train[rng.random_range(0..train.len())]).collect();
         let (x, y) = gather(data, &batch);
         let mut uniform = || rng.random::<f32>();
-        let forward = net.forward_with_dropout(&x, Some((0, config.keep_probability, &mut uniform)));
-        let (loss, grad) = l1(forward.output(), &y, &actions);
-        let gradients = net.backward(&forward, &grad);
+        let mask = dropout_mask(net.weights[0].nrows(), x.ncols(), config.keep_probability, &mut uniform);
+        // Two halves of the batch in parallel; the loss gradient is normalised by the whole
+        // batch, so the summed gradients equal one pass over it.
+        let half = x.ncols().div_ceil(2);
+        let pass = |start: usize, len: usize| {
+            let xs = x.columns(start, len).into_owned();
+            let ms = mask.columns(start, len).into_owned();
+            let forward = net.forward_with_dropout(&xs, Some((0, &ms)));
+            let (loss, grad) = l1(forward.output(), &y.columns(start, len).into_owned(), &actions, y.len());
+            (loss, net.backward(&forward, &grad))
+        };
+        let ((loss_a, mut gradients), (loss_b, rest)) =
+            rayon::join(|| pass(0, half), || pass(half, x.ncols() - half));
+        gradients.add_assign(&rest);
+        let loss = (loss_a + loss_b) / y.len() as f64;
         adam.step(net, &gradients);
         if step % config.log_every.max(1) == 0 || step == config.steps {
-            let (validation_l1, _) = l1(net.forward(&vx).output(), &vy, &actions);
+            let (sum, _) = l1(net.forward(&vx).output(), &vy, &actions, vy.len());
+            let validation_l1 = sum / vy.len().max(1) as f64;
             log.push(BcLog { step, train_l1: loss, validation_l1 });
         }
     }

@@ -31,7 +31,7 @@ pub fn fast_tanh(x: f32) -> f32 {
         6.372_619_3e-4,
         1.485_722_4e-5,
         5.122_297e-8,
-        -8.604_671_5e-11,
+        -8.604_672e-11,
         2.000_188e-13,
         -2.760_768_5e-16,
     ];
@@ -152,19 +152,18 @@ impl Mlp {
         self.forward_with_dropout(input, None)
     }
 
-    /// The forward pass with inverted dropout after hidden layer `layer`: each activation is
-    /// kept with probability `keep` (by `uniform`, one number in [0, 1) per activation) and
-    /// scaled by 1/keep, so that inference needs no rescaling.
+    /// The forward pass with inverted dropout after hidden layer `layer`: its activations are
+    /// multiplied by `mask` (see [`dropout_mask`]: 0 for a dropped unit, 1/keep for a kept one,
+    /// so that inference needs no rescaling).
     pub fn forward_with_dropout(
         &self,
         input: &DMatrix<f32>,
-        dropout: Option<(usize, f32, &mut dyn FnMut() -> f32)>,
+        dropout: Option<(usize, &DMatrix<f32>)>,
     ) -> Forward {
         let mut activations = vec![input.clone()];
         let mut pre_activations = Vec::with_capacity(self.weights.len());
         let mut masks = vec![None; self.weights.len()];
         let last = self.weights.len() - 1;
-        let mut dropout = dropout;
         for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
             let mut z = w * activations.last().expect("the input is there");
             for mut column in z.column_iter_mut() {
@@ -173,18 +172,12 @@ impl Mlp {
             let act = if l == last { self.output } else { self.hidden };
             let mut a = z.clone();
             act.apply_in_place(a.as_mut_slice());
-            if let Some((layer, keep, uniform)) = dropout.as_mut()
-                && *layer == l
+            if let Some((layer, mask)) = dropout
+                && layer == l
                 && l != last
             {
-                let mask =
-                    DMatrix::from_fn(
-                        a.nrows(),
-                        a.ncols(),
-                        |_, _| if uniform() < *keep { 1.0 / *keep } else { 0.0 },
-                    );
-                let kept = a.component_mul(&mask);
-                masks[l] = Some((mask, a));
+                let kept = a.component_mul(mask);
+                masks[l] = Some((mask.clone(), a));
                 a = kept;
             }
             activations.push(a);
@@ -269,6 +262,12 @@ fn unflatten(weights: &mut [DMatrix<f32>], biases: &mut [DVector<f32>], flat: &[
     {
         *v = values.next().copied().unwrap_or(0.0) as f32;
     }
+}
+
+/// An inverted-dropout mask: each entry is 1/keep with probability `keep` (by `uniform`, one
+/// number in [0, 1) per entry, column by column) and 0 otherwise.
+pub fn dropout_mask(rows: usize, cols: usize, keep: f32, uniform: &mut dyn FnMut() -> f32) -> DMatrix<f32> {
+    DMatrix::from_fn(rows, cols, |_, _| if uniform() < keep { 1.0 / keep } else { 0.0 })
 }
 
 /// Columns per chunk of the parallel passes. Fixed, so that the chunks, and the order in
@@ -414,7 +413,8 @@ mod tests {
         let run = |net: &Mlp| {
             let mut k = 0;
             let mut next = || stream(&mut k);
-            net.forward_with_dropout(&x, Some((0, 0.7, &mut next)))
+            let mask = dropout_mask(6, x.ncols(), 0.7, &mut next);
+            net.forward_with_dropout(&x, Some((0, &mask)))
         };
         let forward = run(&net);
         let (mask, _) = forward.dropout[0].as_ref().unwrap();

@@ -43,12 +43,21 @@ impl Adam {
         self.steps += 1;
         let correction1 = 1.0 - c.beta1.powi(self.steps);
         let correction2 = 1.0 - c.beta2.powi(self.steps);
+        // Parameters are independent: chunks of 16k update in parallel, the same result for
+        // any thread count.
         let update = |p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]| {
-            for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-                *m = c.beta1 * *m + (1.0 - c.beta1) * g;
-                *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
-                *p -= c.learning_rate * (*m / correction1) / ((*v / correction2).sqrt() + c.epsilon);
-            }
+            use rayon::prelude::*;
+            const CHUNK: usize = 16_384;
+            p.par_chunks_mut(CHUNK)
+                .zip(g.par_chunks(CHUNK))
+                .zip(m.par_chunks_mut(CHUNK).zip(v.par_chunks_mut(CHUNK)))
+                .for_each(|((p, g), (m, v))| {
+                    for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+                        *m = c.beta1 * *m + (1.0 - c.beta1) * g;
+                        *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
+                        *p -= c.learning_rate * (*m / correction1) / ((*v / correction2).sqrt() + c.epsilon);
+                    }
+                });
         };
         for (l, w) in net.weights.iter_mut().enumerate() {
             update(

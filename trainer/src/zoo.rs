@@ -59,12 +59,48 @@ const fn trpo(reward: Reward, penalty: f64, maps: &'static [&'static str]) -> Op
 
 /// Every recipe.
 pub const RECIPES: &[Recipe] = &[
-    Recipe { name: "s10+CPO_sparse", demos: Some("s10"), rl: cpo(Reward::Sparse), v2r: false, paper: "67 / 10 / 23" },
-    Recipe { name: "s10+CPO_eucl", demos: Some("s10"), rl: cpo(Reward::Euclidean), v2r: false, paper: "66 / 12 / 22" },
-    Recipe { name: "s10+CPO", demos: Some("s10"), rl: cpo(Reward::Shortest), v2r: false, paper: "68.5 / 11 / 20.5" },
-    Recipe { name: "s1000+CPO", demos: Some("s1000"), rl: cpo(Reward::Shortest), v2r: false, paper: "72.5 / 10.5 / 17" },
-    Recipe { name: "123_1500+CPO", demos: Some("123_1500"), rl: cpo(Reward::Shortest), v2r: false, paper: "75.5 / 9 / 15.5" },
-    Recipe { name: "c1000+CPO", demos: Some("c1000"), rl: cpo(Reward::Shortest), v2r: false, paper: "79 / 8.5 / 12.5" },
+    Recipe {
+        name: "s10+CPO_sparse",
+        demos: Some("s10"),
+        rl: cpo(Reward::Sparse),
+        v2r: false,
+        paper: "67 / 10 / 23",
+    },
+    Recipe {
+        name: "s10+CPO_eucl",
+        demos: Some("s10"),
+        rl: cpo(Reward::Euclidean),
+        v2r: false,
+        paper: "66 / 12 / 22",
+    },
+    Recipe {
+        name: "s10+CPO",
+        demos: Some("s10"),
+        rl: cpo(Reward::Shortest),
+        v2r: false,
+        paper: "68.5 / 11 / 20.5",
+    },
+    Recipe {
+        name: "s1000+CPO",
+        demos: Some("s1000"),
+        rl: cpo(Reward::Shortest),
+        v2r: false,
+        paper: "72.5 / 10.5 / 17",
+    },
+    Recipe {
+        name: "123_1500+CPO",
+        demos: Some("123_1500"),
+        rl: cpo(Reward::Shortest),
+        v2r: false,
+        paper: "75.5 / 9 / 15.5",
+    },
+    Recipe {
+        name: "c1000+CPO",
+        demos: Some("c1000"),
+        rl: cpo(Reward::Shortest),
+        v2r: false,
+        paper: "79 / 8.5 / 12.5",
+    },
     Recipe {
         name: "s1000+TRPO_c0.1",
         demos: Some("s1000"),
@@ -84,12 +120,23 @@ pub const RECIPES: &[Recipe] = &[
     Recipe {
         name: "CPO1",
         demos: None,
-        rl: Some(RlStage { algorithm: Algorithm::Cpo, reward: Reward::Shortest, collision_penalty: 0.0, maps: &["tm1"] }),
+        rl: Some(RlStage {
+            algorithm: Algorithm::Cpo,
+            reward: Reward::Shortest,
+            collision_penalty: 0.0,
+            maps: &["tm1"],
+        }),
         v2r: false,
         paper: "49.5 / 15.5 / 35",
     },
     Recipe { name: "CPO123", demos: None, rl: cpo(Reward::Shortest), v2r: false, paper: "65.5 / 14.5 / 20" },
-    Recipe { name: "CPO123_sparse", demos: None, rl: cpo(Reward::Sparse), v2r: false, paper: "4.5 / 66.5 / 29" },
+    Recipe {
+        name: "CPO123_sparse",
+        demos: None,
+        rl: cpo(Reward::Sparse),
+        v2r: false,
+        paper: "4.5 / 66.5 / 29",
+    },
     Recipe {
         name: "TRPO123_c0.1",
         demos: None,
@@ -97,8 +144,20 @@ pub const RECIPES: &[Recipe] = &[
         v2r: false,
         paper: "19 / 67.5 / 13.5",
     },
-    Recipe { name: "V2R_1.0", demos: None, rl: trpo(Reward::Euclidean, 1.0, TM123), v2r: true, paper: "59 / 8.5 / 32.5" },
-    Recipe { name: "c1000_V2R+CPO_V2R", demos: Some("c1000"), rl: cpo(Reward::Shortest), v2r: true, paper: "89 / 3.5 / 7.5" },
+    Recipe {
+        name: "V2R_1.0",
+        demos: None,
+        rl: trpo(Reward::Euclidean, 1.0, TM123),
+        v2r: true,
+        paper: "59 / 8.5 / 32.5",
+    },
+    Recipe {
+        name: "c1000_V2R+CPO_V2R",
+        demos: Some("c1000"),
+        rl: cpo(Reward::Shortest),
+        v2r: true,
+        paper: "89 / 3.5 / 7.5",
+    },
 ];
 
 /// The recipe called `name`.
@@ -161,7 +220,8 @@ impl Recipe {
         if let Some(set) = self.demos {
             let demos = dir.join("demos.rids");
             if !demos.exists() {
-                let (_, maps, n) = DEMO_RECIPES.iter().find(|r| r.0 == set).ok_or("unknown demonstration set")?;
+                let (_, maps, n) =
+                    DEMO_RECIPES.iter().find(|r| r.0 == set).ok_or("unknown demonstration set")?;
                 let worlds = maps.iter().map(|m| crate::cli::world(m)).collect::<Result<Vec<_>, _>>()?;
                 eprintln!("{}: recording {n} expert trajectories ({set})", self.name);
                 let (data, _) = record(Arc::new(worlds), observation, *n, budget.seed, false)?;
@@ -169,7 +229,12 @@ impl Recipe {
             }
             if !il.exists() {
                 let data = Demonstrations::load(&demos)?;
-                eprintln!("{}: behaviour cloning, {} steps on {} pairs", self.name, budget.il_steps, data.len());
+                eprintln!(
+                    "{}: behaviour cloning, {} steps on {} pairs",
+                    self.name,
+                    budget.il_steps,
+                    data.len()
+                );
                 let config = BcConfig { steps: budget.il_steps, seed: budget.seed, ..BcConfig::default() };
                 let recipe = format!("zoo {} il steps={}", self.name, budget.il_steps);
                 let name = format!("IL {set}");
@@ -195,7 +260,12 @@ impl Recipe {
         };
         run.train()?;
         let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
-        let file = export_checkpoint(&checkpoint, NumericKind::F32, self.name, &crate::cli::export::current_commit())?;
+        let file = export_checkpoint(
+            &checkpoint,
+            NumericKind::F32,
+            self.name,
+            &crate::cli::export::current_commit(),
+        )?;
         crate::cli::il::write_atomically(&out, &file)?;
         eprintln!("{}: wrote {}", self.name, out.display());
         Ok(())

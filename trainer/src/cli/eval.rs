@@ -3,9 +3,9 @@
 use super::world;
 use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
 use crate::maps::episodes::to_json_lines;
-use crate::sim::pairs::{self, EVALUATION_PAIRS};
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
+use crate::sim::pairs::{self, EVALUATION_PAIRS};
 use policy_core::Policy;
 use policy_core::weights::NumericKind;
 use std::path::{Path, PathBuf};

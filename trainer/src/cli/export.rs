@@ -1,13 +1,13 @@
 //! `trainer export`: write a weights file.
 
+use super::il::write_atomically;
 use crate::export::{ExportSpec, SEED_RL_ACTIONS, export};
 use crate::params::MlpParams;
+use crate::rl::checkpoint::Checkpoint;
+use crate::rl::export::export_checkpoint;
 use clap::ValueEnum;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
-use super::il::write_atomically;
-use crate::rl::checkpoint::Checkpoint;
-use crate::rl::export::export_checkpoint;
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]

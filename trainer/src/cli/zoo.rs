@@ -33,7 +33,10 @@ pub struct ZooArgs {
 /// Lists or trains.
 pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
     if args.list {
-        println!("{:<20} {:<10} {:<34} {:<6} paper success/timeout/crash %", "name", "IL demos", "RL", "arch");
+        println!(
+            "{:<20} {:<10} {:<34} {:<6} paper success/timeout/crash %",
+            "name", "IL demos", "RL", "arch"
+        );
         for r in RECIPES {
             let rl = r.rl.map_or("-".to_string(), |s| {
                 format!("{:?} {:?} c={} on {}", s.algorithm, s.reward, s.collision_penalty, s.maps.join(","))
@@ -46,5 +49,13 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
     let name = args.name.as_deref().ok_or("give a recipe name (see --list)")?;
     let recipe = find(name).ok_or_else(|| format!("unknown recipe {name} (see trainer zoo --list)"))?;
     let out = args.out.as_ref().ok_or("give --out")?;
-    recipe.train(out, Budget { il_steps: args.il_steps, iterations: args.iterations, steps_per_iteration: args.steps, seed: args.seed })
+    recipe.train(
+        out,
+        Budget {
+            il_steps: args.il_steps,
+            iterations: args.iterations,
+            steps_per_iteration: args.steps,
+            seed: args.seed,
+        },
+    )
 }

@@ -45,6 +45,8 @@ pub fn conjugate_gradient(
 }
 
 #[cfg(test)]
+// Index loops read like the formulas they check.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 

@@ -144,6 +144,8 @@ pub fn line_search(
 }
 
 #[cfg(test)]
+// Index loops read like the formulas they check.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 

@@ -19,7 +19,14 @@ pub fn calibration_observations(c: &Checkpoint) -> Result<Vec<Vec<f32>>, Box<dyn
     let policy = c.gaussian_policy()?;
     let (observation, _) = architecture(&c.config);
     let config = EpisodeConfig { observation, ..EpisodeConfig::training(c.config.reward.into()) };
-    let batch = collect(&policy, &training_worlds(&c.config)?, config, 16, CALIBRATION_STEPS, c.config.seed ^ 0xCA11)?;
+    let batch = collect(
+        &policy,
+        &training_worlds(&c.config)?,
+        config,
+        16,
+        CALIBRATION_STEPS,
+        c.config.seed ^ 0xCA11,
+    )?;
     Ok(batch.observations.column_iter().map(|col| col.iter().copied().collect()).collect())
 }
 

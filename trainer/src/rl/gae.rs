@@ -31,6 +31,8 @@ pub fn gae(rewards: &[f64], values: &[f64], last_value: f64, gamma: f64, lambda:
 }
 
 #[cfg(test)]
+// Index loops read like the formulas they check.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 

@@ -163,6 +163,8 @@ impl GaussianPolicy {
 }
 
 #[cfg(test)]
+// Index loops read like the formulas they check.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use crate::nn::Activation;

@@ -104,7 +104,7 @@ pub fn fresh_value(config: &RlConfig) -> Mlp {
     sizes.extend(&config.hidden);
     sizes.push(1);
     // A seed of its own, so the value net does not mirror the policy's first layers.
-    Mlp::from_params(&MlpParams::he_init(&sizes, config.seed ^ 0x5EED_0F_C417), hidden, Activation::Linear)
+    Mlp::from_params(&MlpParams::he_init(&sizes, config.seed ^ 0x005E_ED0F_C417), hidden, Activation::Linear)
 }
 
 impl Learner {

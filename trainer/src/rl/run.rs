@@ -214,7 +214,7 @@ impl Run {
             bar.set_message(summary);
             bar.set_position(self.iteration as u64);
             let every = self.learner.config.checkpoint_every.max(1);
-            if self.iteration % every == 0 || self.iteration == total {
+            if self.iteration.is_multiple_of(every) || self.iteration == total {
                 self.checkpoint().save(&self.dir.join(CHECKPOINT))?;
             }
         }

@@ -100,3 +100,55 @@ fn il_then_cpo_runs_and_a_resumed_run_equals_an_uninterrupted_one() {
     }
     std::fs::remove_dir_all(&scratch).unwrap();
 }
+
+/// The V2R-style variant (10 sectors + target = 12 inputs, ReLU trunk) trains from scratch
+/// with TRPO and a collision penalty, and its checkpoint exports to an int8 file calibrated on
+/// simulator observations, which policy-core runs close to the host network.
+#[test]
+fn the_v2r_variant_trains_and_exports_to_a_calibrated_int8_file() {
+    use policy_core::Policy;
+    use policy_core::mlp::DefaultWorkspace;
+    use trainer::rl::config::Algorithm;
+    use trainer::rl::export::{calibration_observations, export_checkpoint};
+
+    let dir = std::env::temp_dir().join(format!("rinav-v2r-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let config = RlConfig {
+        algorithm: Algorithm::Trpo,
+        collision_penalty: 1.0,
+        v2r: true,
+        hidden: vec![24, 24, 24],
+        iterations: 1,
+        ..tiny(1)
+    };
+    let mut run = Run::start(&dir, config, None).unwrap();
+    assert_eq!(run.learner.policy.net.weights[0].ncols(), 12);
+    run.train().unwrap();
+    let checkpoint = Checkpoint::load(&dir.join(CHECKPOINT)).unwrap();
+    let int8 = export_checkpoint(&checkpoint, NumericKind::Int8, "V2R test", "unknown").unwrap();
+    let policy = Policy::from_bytes(&int8).unwrap();
+    let host = checkpoint.policy.to_mlp(Activation::Tanh).unwrap();
+    let observations = calibration_observations(&checkpoint).unwrap();
+    let mut ws = DefaultWorkspace::new();
+    let (mut worst, mut sum, mut count) = (0.0f32, 0.0f64, 0usize);
+    for o in observations.iter().step_by(10) {
+        let x = nalgebra::DMatrix::from_column_slice(12, 1, o);
+        let reference = host.forward(&x);
+        let raw = policy.raw_output(o, &mut ws).unwrap();
+        for k in 0..2 {
+            let e = (raw[k] - reference.output()[k]).abs();
+            worst = worst.max(e);
+            sum += f64::from(e);
+            count += 1;
+        }
+    }
+    let mean = sum / count as f64;
+    println!(
+        "V2R int8 vs host f32 on its calibration states, tanh outputs: mean |difference| {mean:.4}, max {worst:.4}"
+    );
+    // As a share of the [-1, 1] range: a mean under 1% (issue 2 measured 0.6% on the 3 x 512
+    // trunk), no single output off by more than 5%.
+    assert!(mean < 0.02, "{mean}");
+    assert!(worst < 0.1, "{worst}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

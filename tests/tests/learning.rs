@@ -135,8 +135,8 @@ fn the_v2r_variant_trains_and_exports_to_a_calibrated_int8_file() {
         let x = nalgebra::DMatrix::from_column_slice(12, 1, o);
         let reference = host.forward(&x);
         let raw = policy.raw_output(o, &mut ws).unwrap();
-        for k in 0..2 {
-            let e = (raw[k] - reference.output()[k]).abs();
+        for (k, r) in raw.iter().enumerate() {
+            let e = (r - reference.output()[k]).abs();
             worst = worst.max(e);
             sum += f64::from(e);
             count += 1;

@@ -36,6 +36,9 @@ pub struct BcConfig {
     pub log_every: usize,
     /// Seed of the split, the batches and the dropout masks.
     pub seed: u64,
+    /// Show a progress bar with an ETA on a terminal (elsewhere, print each log line as it
+    /// is made).
+    pub progress: bool,
 }
 
 impl Default for BcConfig {
@@ -48,6 +51,7 @@ impl Default for BcConfig {
             validation_fraction: 0.1,
             log_every: 1000,
             seed: 1,
+            progress: false,
         }
     }
 }
@@ -121,6 +125,17 @@ pub fn train_bc(
     let mut adam =
         Adam::new(net, AdamConfig { learning_rate: config.learning_rate, ..AdamConfig::default() });
     let mut log = Vec::new();
+    let terminal = config.progress && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = if terminal {
+        indicatif::ProgressBar::new(config.steps as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} ETA {eta} {msg}")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
     for step in 1..=config.steps {
         let batch: Vec<usize> = (0..config.batch).map(|_| train[rng.random_range(0..train.len())]).collect();
         let (x, y) = gather(data, &batch);
@@ -144,9 +159,17 @@ pub fn train_bc(
         if step % config.log_every.max(1) == 0 || step == config.steps {
             let (sum, _) = l1(net.forward(&vx).output(), &vy, &actions, vy.len());
             let validation_l1 = sum / vy.len().max(1) as f64;
-            log.push(BcLog { step, train_l1: loss, validation_l1 });
+            let entry = BcLog { step, train_l1: loss, validation_l1 };
+            let line = format!("step {step}: train L1 {loss:.4}, validation L1 {validation_l1:.4}");
+            if config.progress && !terminal {
+                eprintln!("{line}");
+            }
+            bar.set_message(line);
+            log.push(entry);
         }
+        bar.inc(1);
     }
+    bar.finish();
     log
 }
 

@@ -235,7 +235,12 @@ impl Recipe {
                     budget.il_steps,
                     data.len()
                 );
-                let config = BcConfig { steps: budget.il_steps, seed: budget.seed, ..BcConfig::default() };
+                let config = BcConfig {
+                    steps: budget.il_steps,
+                    seed: budget.seed,
+                    progress: true,
+                    ..BcConfig::default()
+                };
                 let recipe = format!("zoo {} il steps={}", self.name, budget.il_steps);
                 let name = format!("IL {set}");
                 let (file, log) = clone_to_weights(&data, &self.hidden(), self.v2r, config, &name, &recipe)?;

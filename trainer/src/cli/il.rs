@@ -49,6 +49,7 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
         keep_probability: args.keep,
         log_every: args.log_every,
         seed: args.seed,
+        progress: true,
         ..BcConfig::default()
     };
     eprintln!("{} pairs in {} trajectories from {:?}", data.len(), data.trajectories(), data.maps);
@@ -62,10 +63,10 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
         args.keep
     );
     let (file, log) = clone_to_weights(&data, &args.hidden, args.relu, config, &name, &recipe)?;
-    for entry in &log {
+    if let Some(last) = log.last() {
         eprintln!(
-            "step {:>7}: train L1 {:.4}, validation L1 {:.4}",
-            entry.step, entry.train_l1, entry.validation_l1
+            "after {} steps: train L1 {:.4}, validation L1 {:.4}",
+            last.step, last.train_l1, last.validation_l1
         );
     }
     write_atomically(&args.out, &file)?;

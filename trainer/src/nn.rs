@@ -322,15 +322,27 @@ impl Mlp {
             .collect()
     }
 
-    /// The sum over chunks of [`Mlp::backward`], chunk `c` taking `output_gradient(c)`; summed
-    /// in chunk order.
+    /// The sum over chunks of [`Mlp::backward`], summed in chunk order. The output gradient
+    /// of a chunk is `output_gradient(first, forward)`, `first` being the batch column where
+    /// the chunk starts.
     pub fn backward_chunks<F>(&self, forwards: &[Forward], output_gradient: F) -> Gradients
     where
         F: Fn(usize, &Forward) -> DMatrix<f32> + Sync,
     {
         use rayon::prelude::*;
-        let parts: Vec<Gradients> =
-            forwards.par_iter().enumerate().map(|(c, f)| self.backward(f, &output_gradient(c, f))).collect();
+        let mut first = 0;
+        let firsts: Vec<usize> = forwards
+            .iter()
+            .map(|f| {
+                first += f.output().ncols();
+                first - f.output().ncols()
+            })
+            .collect();
+        let parts: Vec<Gradients> = forwards
+            .par_iter()
+            .zip(&firsts)
+            .map(|(f, &first)| self.backward(f, &output_gradient(first, f)))
+            .collect();
         let mut total = Gradients::zeros(self);
         for part in &parts {
             total.add_assign(part);
@@ -506,17 +518,8 @@ mod tests {
         assert_eq!(chunks.len(), 3);
         assert_eq!(&Mlp::outputs(&chunks), whole.output());
         let g = net.backward(&whole, &c).to_flat();
-        let mut start = 0;
-        let starts: Vec<usize> = chunks
-            .iter()
-            .map(|f| {
-                let s = start;
-                start += f.output().ncols();
-                s
-            })
-            .collect();
         let gc = net
-            .backward_chunks(&chunks, |k, f| c.columns(starts[k], f.output().ncols()).into_owned())
+            .backward_chunks(&chunks, |first, f| c.columns(first, f.output().ncols()).into_owned())
             .to_flat();
         for (a, b) in g.iter().zip(&gc) {
             assert!((a - b).abs() <= 1e-4 * (1.0 + a.abs()));

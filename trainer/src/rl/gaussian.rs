@@ -97,21 +97,20 @@ impl GaussianPolicy {
         total / n
     }
 
-    /// Gradient of sum_j weight_j log pi(a_j | s_j) over the chunked batch (chunk c holds the
-    /// columns `starts[c]..`): `weight(j)` is the per-sample coefficient, e.g. -A_j / N.
+    /// Gradient of sum_j weight_j log pi(a_j | s_j) over the chunked batch: `weight[j]` is
+    /// the per-sample coefficient, e.g. -A_j / N.
     pub fn weighted_log_prob_gradient(
         &self,
         forwards: &[Forward],
-        starts: &[usize],
         actions: &DMatrix<f64>,
         weight: &[f64],
     ) -> Vec<f64> {
         let s = self.std();
         // d log pi / d mean_k = (a_k - mean_k) / sigma_k^2; d mean_k / d tanh_k = half width.
-        let net_grad: Gradients = self.net.backward_chunks(forwards, |c, f| {
+        let net_grad: Gradients = self.net.backward_chunks(forwards, |first, f| {
             let out = f.output();
             DMatrix::from_fn(2, out.ncols(), |k, j| {
-                let col = starts[c] + j;
+                let col = first + j;
                 let mean = f64::from(self.actions[k].denormalise(out[(k, j)]));
                 (weight[col] * (actions[(k, col)] - mean) / (s[k] * s[k]) * half_width(&self.actions[k]))
                     as f32
@@ -236,7 +235,7 @@ mod tests {
         let actions = DMatrix::from_fn(2, 7, |k, j| 0.3 * (j as f64) - 0.5 + 0.2 * k as f64);
         let w: Vec<f64> = (0..7).map(|j| (j as f64 - 3.0) * 0.4).collect();
         let forwards = pi.net.forward_chunks(&x);
-        let g = pi.weighted_log_prob_gradient(&forwards, &[0], &actions, &w);
+        let g = pi.weighted_log_prob_gradient(&forwards, &actions, &w);
         let objective = |theta: &[f64]| {
             let mut p = pi.clone();
             p.set_flat(theta);

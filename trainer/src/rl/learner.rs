@@ -203,7 +203,6 @@ impl Learner {
         let n = batch.len().max(1) as f64;
         let n_episodes = batch.episodes.len().max(1) as f64;
         let forwards = self.policy.net.forward_chunks(&batch.observations);
-        let starts = chunk_starts(&forwards);
         let old_means = self.policy.means(&Mlp::outputs(&forwards));
         let old_log_probs = self.policy.log_probs(&old_means, &batch.actions);
         // The seed's loss, mean(-log pi(a|s) A) (cpo.py l.110-119), and its cost surrogate,
@@ -215,15 +214,12 @@ impl Learner {
         let old_loss = loss_of(&old_log_probs);
         let old_cost = cost_of(&mut std::iter::repeat_n(1.0, batch.len()));
         let weights: Vec<f64> = adv.reward.iter().map(|a| -a / n).collect();
-        let g = self.policy.weighted_log_prob_gradient(&forwards, &starts, &batch.actions, &weights);
+        let g = self.policy.weighted_log_prob_gradient(&forwards, &batch.actions, &weights);
         let cost_weights: Vec<f64> = adv.cost.iter().map(|a| a / n_episodes).collect();
         let b = match c.algorithm {
-            Algorithm::Cpo => Some(self.policy.weighted_log_prob_gradient(
-                &forwards,
-                &starts,
-                &batch.actions,
-                &cost_weights,
-            )),
+            Algorithm::Cpo => {
+                Some(self.policy.weighted_log_prob_gradient(&forwards, &batch.actions, &cost_weights))
+            }
             Algorithm::Trpo => None,
         };
         drop(forwards);
@@ -274,19 +270,6 @@ impl Learner {
             None => (step.case, 0.0, 0.0),
         }
     }
-}
-
-/// The first column of each chunk.
-fn chunk_starts(forwards: &[crate::nn::Forward]) -> Vec<usize> {
-    let mut start = 0;
-    forwards
-        .iter()
-        .map(|f| {
-            let s = start;
-            start += f.output().ncols();
-            s
-        })
-        .collect()
 }
 
 /// Per-sample advantages and per-batch summaries.

@@ -85,20 +85,11 @@ pub fn fit(
     let old_mse = mse(&old, targets);
     let variance = old_mse.max(1e-8);
     let n = targets.len().max(1) as f64;
-    let mut start = 0;
-    let starts: Vec<usize> = forwards
-        .iter()
-        .map(|f| {
-            let s = start;
-            start += f.output().ncols();
-            s
-        })
-        .collect();
     // d MSE / d V_j = 2 (V_j - y_j) / N.
     let gradient = net
-        .backward_chunks(forwards, |c, f| {
+        .backward_chunks(forwards, |first, f| {
             DMatrix::from_fn(1, f.output().ncols(), |_, j| {
-                (2.0 * (old[starts[c] + j] - targets[starts[c] + j]) / n) as f32
+                (2.0 * (old[first + j] - targets[first + j]) / n) as f32
             })
         })
         .to_flat();

@@ -95,7 +95,7 @@ impl fmt::Display for MapError {
             }
             MapError::UnknownMap { name } => write!(
                 f,
-                "`{name}` is neither a built-in map ({}) nor a YAML file",
+                "`{name}` is neither a built-in map ({}), a generated map (rooms-SEED, clutter-SEED, maze-SEED) nor a YAML file",
                 super::builtin::BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
             ),
         }

@@ -46,10 +46,20 @@ impl Map {
     }
 }
 
-/// A built-in map by name, otherwise the map_server YAML file at that path.
+/// A built-in map by name, a generated map by its name `FAMILY-SEED` (`rooms-3`, `maze-12`,
+/// `clutter-7`: what `maps generate` names it), otherwise the map_server YAML file at that
+/// path.
 pub fn resolve_map(name_or_path: &str) -> Result<Map, MapError> {
     if let Some(builtin) = builtin::find(name_or_path) {
         return builtin.load();
+    }
+    if let Some((family, seed)) = name_or_path.rsplit_once('-') {
+        let family = [generate::Family::Rooms, generate::Family::Clutter, generate::Family::Maze]
+            .into_iter()
+            .find(|f| f.name() == family);
+        if let (Some(family), Ok(seed)) = (family, seed.parse::<u64>()) {
+            return Ok(generate::generate(family, seed));
+        }
     }
     let path = Path::new(name_or_path);
     // A bare word that is not a file was most likely meant as a built-in name.
@@ -58,4 +68,15 @@ pub fn resolve_map(name_or_path: &str) -> Result<Map, MapError> {
         return Err(MapError::UnknownMap { name: name_or_path.to_string() });
     }
     load_map_yaml(path)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn generated_maps_resolve_by_family_and_seed() {
+        let map = super::resolve_map("rooms-3").unwrap();
+        assert_eq!(map, super::generate::generate(super::generate::Family::Rooms, 3));
+        assert!(super::resolve_map("rooms-x").is_err());
+        assert!(super::resolve_map("lounge-3").is_err());
+    }
 }

@@ -92,10 +92,10 @@ enum Command {
     /// step, 512 KiB flash, 64 KiB RAM). Needs scripts/install-cortex-m-toolchain.sh.
     Pil {
         /// int8 weights file.
-        #[arg(long, default_value = "weights/example-random-int8.postcard")]
+        #[arg(long, default_value = "weights/default-int8.postcard")]
         weights: PathBuf,
         /// f32 weights file, measured too.
-        #[arg(long, default_value = "weights/example-random-f32.postcard")]
+        #[arg(long, default_value = "weights/default-f32.postcard")]
         f32_weights: PathBuf,
         /// Embedded synthetic scans.
         #[arg(long, default_value_t = 8)]

@@ -14,7 +14,12 @@ fn positions(len: usize) -> impl Iterator<Item = usize> {
 
 #[test]
 fn single_byte_corruptions_of_shipped_files_are_rejected() {
-    for name in ["example-random-f32.postcard", "example-random-int8.postcard"] {
+    for name in [
+        "example-random-f32.postcard",
+        "example-random-int8.postcard",
+        "default-f32.postcard",
+        "default-int8.postcard",
+    ] {
         let file = read(name);
         let original = Model::from_bytes(&file).unwrap();
         let mut checked = 0;
@@ -59,5 +64,48 @@ fn shipped_files_describe_the_paper_network() {
             "a full commit hash: {}",
             header.provenance.git_commit
         );
+    }
+}
+
+#[test]
+fn the_default_policy_is_the_trained_c1000_cpo_network_with_the_il_action_ranges() {
+    let (f32_file, int8_file) = (read("default-f32.postcard"), read("default-int8.postcard"));
+    let (f, q) = (Model::from_bytes(&f32_file).unwrap(), Model::from_bytes(&int8_file).unwrap());
+    for (model, numeric) in [(&f, policy_core::NumericKind::F32), (&q, policy_core::NumericKind::Int8)] {
+        let h = model.header();
+        assert_eq!(h.numeric, numeric);
+        assert_eq!(h.layer_sizes.as_slice(), &[38, 1000, 300, 100, 2]);
+        assert_eq!(h.observation, policy_core::ObsConfig::PAPER);
+        assert_eq!(h.actions, trainer::il::IL_ACTIONS, "RL from IL keeps the IL ranges");
+        assert_eq!(h.provenance.model, "c1000+CPO");
+        assert!(h.provenance.recipe.contains("Cpo") && h.provenance.recipe.contains("il.postcard"));
+        assert!(h.provenance.iterations > 0);
+        assert_eq!(h.provenance.git_commit.len(), 40, "{}", h.provenance.git_commit);
+    }
+    assert_eq!(f.header().provenance, q.header().provenance, "both exports of the same checkpoint");
+}
+
+/// The shipped default is a trained policy: on the first 20 fixed pairs of each test map it
+/// reaches the target far more often than the untrained example, which crashes everywhere.
+#[test]
+fn the_default_policy_navigates_the_test_maps() {
+    use trainer::eval::{evaluate_map, summarise};
+    for (name, minimum) in [("default-int8.postcard", 0.4), ("example-random-int8.postcard", 0.0)] {
+        let file = read(name);
+        let policy = policy_core::Policy::from_bytes(&file).unwrap();
+        let mut episodes = Vec::new();
+        for map in ["maze", "clutter"] {
+            let world = trainer::cli::world(map).unwrap();
+            let pairs = trainer::sim::pairs::evaluation_set(map, &world).unwrap();
+            episodes.extend(evaluate_map(&policy, world, &pairs[..20]));
+        }
+        let r = summarise(&episodes);
+        println!("{name}: success {:.2}, timeout {:.2}, crash {:.2}", r.success, r.timeout, r.crash);
+        if minimum > 0.0 {
+            assert!(r.success >= minimum, "{name}: {r:?}");
+            assert!(r.crash <= 0.2, "{name}: {r:?}");
+        } else {
+            assert!(r.success < 0.1, "the untrained example: {r:?}");
+        }
     }
 }

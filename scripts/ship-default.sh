@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Ships a trained run as the default policy: exports its checkpoint as
+# weights/default-f32.postcard and weights/default-int8.postcard (int8 calibrated on
+# simulator observations), evaluates both on the test maps (maze, clutter; 100 fixed pairs
+# each), and writes the evaluation JSON, the plots (training curves, evaluation bars,
+# trajectories) and the run's metrics to results/NAME/.
+# weights/MANIFEST.md is then written by hand from what this prints.
+#
+# usage: scripts/ship-default.sh RUN_DIR NAME      e.g. scripts/ship-default.sh runs/c1000+CPO/rl c1000+CPO
+set -euo pipefail
+cd "$(dirname "$0")/.."
+run=$1
+name=$2
+out=results/$name
+mkdir -p "$out"
+trainer() { cargo run --release -q -p trainer -- "$@"; }
+for numeric in f32 int8; do
+    trainer export --checkpoint "$run/checkpoint.bin" --numeric $numeric --name "$name" \
+        --out weights/default-$numeric.postcard
+    trainer eval --policy weights/default-$numeric.postcard --maps maze,clutter --episodes 100 \
+        --json > "$out/eval-$numeric.json"
+    echo "$numeric: $(cat "$out/eval-$numeric.json")"
+done
+cp "$run/metrics.csv" "$run/config.json" "$out/"
+trainer plot curves "$run" --out "$out/curves.png"
+trainer plot eval "$out/eval-f32.json" "$out/eval-int8.json" --out "$out/eval.png"
+# The paper's Fig. 5: trajectories on a test map (the first 30 pairs of each, int8).
+for map in maze clutter; do
+    trainer eval --policy weights/default-int8.postcard --maps $map --episodes 30 \
+        --trajectories "$out/trajectories-$map.jsonl" > /dev/null
+    trainer maps render $map --episodes "$out/trajectories-$map.jsonl" -o "$out/$map-int8.png"
+    rm "$out/trajectories-$map.jsonl"
+done

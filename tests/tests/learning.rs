@@ -152,3 +152,26 @@ fn the_v2r_variant_trains_and_exports_to_a_calibrated_int8_file() {
     assert!(worst < 0.1, "{worst}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A Table II recipe end to end on a tiny budget: demonstrations, IL, CPO from the IL policy,
+/// export; a second call with more iterations resumes instead of starting over.
+#[test]
+fn a_zoo_recipe_trains_end_to_end_and_resumes() {
+    use trainer::zoo::{Budget, find};
+    let dir = std::env::temp_dir().join(format!("rinav-zoo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let recipe = find("s10+CPO").unwrap();
+    let budget = Budget { il_steps: 30, iterations: 1, steps_per_iteration: 600, seed: 2 };
+    recipe.train(&dir, budget).unwrap();
+    let il = std::fs::read(dir.join("il.postcard")).unwrap();
+    let first = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
+    let model = policy_core::Model::from_bytes(&first).unwrap();
+    assert_eq!(model.header().provenance.model, "s10+CPO");
+    assert_eq!(model.header().provenance.iterations, 1);
+    recipe.train(&dir, Budget { iterations: 2, ..budget }).unwrap();
+    assert_eq!(std::fs::read(dir.join("il.postcard")).unwrap(), il, "IL is not redone");
+    let second = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
+    assert_eq!(policy_core::Model::from_bytes(&second).unwrap().header().provenance.iterations, 2);
+    assert_eq!(std::fs::read_to_string(dir.join("rl").join(METRICS)).unwrap().lines().count(), 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -17,7 +17,8 @@ pub enum PlotCommand {
 /// `trainer plot curves`.
 #[derive(clap::Args)]
 pub struct CurvesArgs {
-    /// Run folders, each holding a metrics.csv; a run's label is its folder name.
+    /// Run folders, each holding a metrics.csv; a run's label is its folder name (the recipe
+    /// name for a `trainer zoo` folder's `rl/`).
     #[arg(required = true)]
     pub runs: Vec<PathBuf>,
     /// Rolling-mean window, in iterations (the paper's Fig. 4 uses 20).
@@ -50,7 +51,13 @@ pub fn run(command: &PlotCommand) -> Result<(), Box<dyn std::error::Error>> {
             };
             let mut runs = Vec::new();
             for run in &args.runs {
-                runs.push((label(run, Path::file_name), plot::read_metrics(&run.join("metrics.csv"))?));
+                // A `trainer zoo` run lives in RECIPE/rl: label it by the recipe.
+                let named = if run.file_name().is_some_and(|n| n == "rl") {
+                    run.parent().unwrap_or(run)
+                } else {
+                    run
+                };
+                runs.push((label(named, Path::file_name), plot::read_metrics(&run.join("metrics.csv"))?));
             }
             plot::curves(&runs, args.window, &out)?;
             out

@@ -35,18 +35,6 @@ pub struct Timings {
     pub value_fit: f64,
 }
 
-impl Timings {
-    /// Sum of the parts.
-    pub fn total(&self) -> f64 {
-        self.sampling
-            + self.advantages
-            + self.policy_gradient
-            + self.conjugate_gradient
-            + self.line_search
-            + self.value_fit
-    }
-}
-
 /// What one iteration measured (one row of `metrics.csv`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IterationStats {

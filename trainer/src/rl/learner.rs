@@ -106,6 +106,7 @@ impl Learner {
         EpisodeConfig {
             collision_penalty: self.config.collision_penalty,
             observation: architecture(&self.config).0,
+            observed_beams_only: true,
             ..EpisodeConfig::training(self.config.reward.into())
         }
     }

@@ -62,6 +62,10 @@ pub struct EpisodeConfig {
     pub noise: LaserNoise,
     /// Observation pipeline.
     pub observation: ObsConfig,
+    /// Cast only the beams the observation pools (the frontal 180 deg: 720 of 1080), leaving
+    /// the rest of [`Env::scan`] stale. The observation is the same; the step is cheaper. For
+    /// learning only: the expert and the firmware read whole scans.
+    pub observed_beams_only: bool,
 }
 
 impl EpisodeConfig {
@@ -75,6 +79,7 @@ impl EpisodeConfig {
             laser: LaserSpec::UTM30LX,
             noise: LaserNoise::default(),
             observation: ObsConfig::PAPER,
+            observed_beams_only: false,
         }
     }
 
@@ -232,11 +237,18 @@ impl Env {
     /// Casts the current scan (with the configured noise) and returns it.
     pub fn scan(&mut self) -> &[f32] {
         let world = &self.worlds[self.world];
-        self.config.laser.scan(world.caster(), self.pose, &mut self.scan);
+        let beams = self.config.laser.beams;
+        let window = match self.config.observation.plan() {
+            Ok(plan) if self.config.observed_beams_only => {
+                plan.first_beam..plan.first_beam + plan.beams_per_sector * plan.sectors
+            }
+            _ => 0..beams,
+        };
+        self.config.laser.scan_beams(world.caster(), self.pose, window.clone(), &mut self.scan);
         let noise = self.config.noise;
         if noise.range_std > 0.0 || noise.dropout > 0.0 {
             let max = self.config.laser.max_range as f32;
-            for r in &mut self.scan {
+            for r in &mut self.scan[window.start.min(beams)..window.end.min(beams)] {
                 if noise.dropout > 0.0 && self.rng.random::<f64>() < noise.dropout {
                     *r = f32::NAN;
                 } else if noise.range_std > 0.0 && *r < max {

@@ -19,6 +19,7 @@
 
 use super::distance::DistanceField;
 use super::grid::Grid;
+use std::ops::Range;
 
 /// Extra distance added after reaching a cell boundary, so that the next lookup falls in the
 /// next cell (in cell units).
@@ -216,6 +217,13 @@ impl LaserSpec {
     /// multiply-adds instead of a sine and a cosine per beam); after 1080 rotations the
     /// direction is off by about 1e-13 rad.
     pub fn scan(&self, caster: &RayCaster, pose: [f64; 3], ranges: &mut [f32]) {
+        self.scan_beams(caster, pose, 0..self.beams, ranges);
+    }
+
+    /// [`LaserSpec::scan`] restricted to the beams in `window`; the other entries of `ranges`
+    /// are left as they are. The beam directions are stepped exactly as in a full scan, so a
+    /// beam reads the same range either way.
+    pub fn scan_beams(&self, caster: &RayCaster, pose: [f64; 3], window: Range<usize>, ranges: &mut [f32]) {
         let origin = self.origin(pose);
         let (sin_a, cos_a) = (pose[2] + self.angle_min).sin_cos();
         let (sin_inc, cos_inc) = self.angle_increment.sin_cos();
@@ -226,8 +234,12 @@ impl LaserSpec {
             direction = [c * cos_inc - s * sin_inc, s * cos_inc + c * sin_inc];
             d
         };
-        let beams = self.beams.min(ranges.len());
-        let ranges = &mut ranges[..beams];
+        let end = window.end.min(self.beams).min(ranges.len());
+        let start = window.start.min(end);
+        for _ in 0..start {
+            next();
+        }
+        let ranges = &mut ranges[start..end];
         let mut chunks = ranges.chunks_exact_mut(LANES);
         for chunk in &mut chunks {
             let directions: [[f64; 2]; LANES] = std::array::from_fn(|_| next());
@@ -245,6 +257,19 @@ impl LaserSpec {
 mod tests {
     use super::*;
     use crate::sim::grid::Cell;
+
+    #[test]
+    fn a_window_of_beams_reads_what_the_full_scan_reads_there() {
+        let caster = RayCaster::new(room());
+        let laser = LaserSpec::UTM30LX;
+        let pose = [2.3, 1.1, 0.7];
+        let mut full = vec![0.0f32; laser.beams];
+        laser.scan(&caster, pose, &mut full);
+        let mut part = vec![-1.0f32; laser.beams];
+        laser.scan_beams(&caster, pose, 180..901, &mut part);
+        assert_eq!(&part[180..901], &full[180..901]);
+        assert!(part[..180].iter().chain(&part[901..]).all(|&r| r == -1.0), "outside untouched");
+    }
 
     /// A 10 m x 8 m room at 0.05 m with a one-cell wall all around, origin (-1, -2).
     fn room() -> Grid {

@@ -4,7 +4,8 @@
 //!
 //! A recipe's folder holds `demos.rids`, `il.postcard`, `rl/` (a `trainer rl` run folder) and
 //! `policy-f32.postcard`. Each stage is skipped when its output exists and the RL stage
-//! resumes from its checkpoint, so an interrupted `trainer zoo` continues where it stopped.
+//! resumes from its checkpoint, so an interrupted `trainer zoo` continues where it stopped
+//! (with `rl/checkpoint.bin` and `rl/metrics.csv` alone, it resumes RL).
 
 use crate::cli::expert::RECIPES as DEMO_RECIPES;
 use crate::demos::{Demonstrations, record};
@@ -217,7 +218,10 @@ impl Recipe {
         std::fs::create_dir_all(dir)?;
         let observation = if self.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
         let il = dir.join("il.postcard");
-        if let Some(set) = self.demos {
+        let run_dir = dir.join("rl");
+        // Once RL has a checkpoint, the earlier stages are done (and their files may be gone).
+        let resuming = run_dir.join(CHECKPOINT).exists();
+        if let Some(set) = self.demos.filter(|_| !resuming) {
             let demos = dir.join("demos.rids");
             if !demos.exists() {
                 let (_, maps, n) =
@@ -255,8 +259,7 @@ impl Recipe {
             std::fs::copy(&il, &out)?;
             return Ok(());
         };
-        let run_dir = dir.join("rl");
-        let mut run = if run_dir.join(CHECKPOINT).exists() {
+        let mut run = if resuming {
             let mut run = Run::resume(&run_dir)?;
             run.learner.config.iterations = run.learner.config.iterations.max(budget.iterations);
             run

@@ -383,4 +383,34 @@ mod tests {
             assert!(moved, "{algorithm:?}: some step accepted");
         }
     }
+
+    #[test]
+    fn an_iteration_does_not_depend_on_the_thread_count() {
+        let config = RlConfig {
+            maps: vec!["simple".into()],
+            steps_per_iteration: 3000,
+            environments: 5,
+            hidden: vec![40, 20],
+            fisher_subsample: 3,
+            ..RlConfig::default()
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let (policy, _) = initial_policy(&config, None).unwrap();
+                let mut learner = Learner::new(
+                    config.clone(),
+                    policy,
+                    fresh_value(&config),
+                    training_worlds(&config).unwrap(),
+                );
+                let stats = learner.iterate(0).unwrap();
+                (learner.policy.flat(), learner.value.flat(), stats.steps, stats.kl)
+            })
+        };
+        let one = run(1);
+        assert!(one.2 >= 3000);
+        assert_eq!(one, run(2));
+        assert_eq!(one, run(3));
+    }
 }

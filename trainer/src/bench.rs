@@ -121,15 +121,7 @@ pub fn bench_learn(
     let stats = learner.iterate(0)?;
     let seconds_per_iteration = start.elapsed().as_secs_f64();
     let t = stats.timings;
-    let parts = [
-        ("sampling", t.sampling),
-        ("advantages", t.advantages),
-        ("policy_gradient", t.policy_gradient),
-        ("conjugate_gradient", t.conjugate_gradient),
-        ("line_search", t.line_search),
-        ("value_fit", t.value_fit),
-    ];
-    let bottleneck = parts.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or("", |p| p.0).to_string();
+    let bottleneck = t.parts().into_iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or("", |p| p.0).to_string();
 
     // Behaviour cloning on random data of the same shape: the step's cost does not depend on
     // the values.

@@ -90,20 +90,12 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
             if *json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
-                let p = &r.parts;
                 println!(
                     "one CPO iteration, {} steps, paper network, {} threads: {:.2} s",
                     r.steps, r.threads, r.seconds_per_iteration
                 );
-                for (name, s) in [
-                    ("sampling", p.sampling),
-                    ("advantages", p.advantages),
-                    ("policy gradient", p.policy_gradient),
-                    ("CG / Fisher-vector products", p.conjugate_gradient),
-                    ("line search", p.line_search),
-                    ("value fit", p.value_fit),
-                ] {
-                    println!("  {name:<28} {s:>7.2} s");
+                for (name, s) in r.parts.parts() {
+                    println!("  {name:<20} {s:>7.2} s");
                 }
                 println!("  bottleneck: {}", r.bottleneck);
                 println!("behaviour-cloning step, batch 128: {:.2} ms", r.bc_step_ms);

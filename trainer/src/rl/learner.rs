@@ -35,6 +35,20 @@ pub struct Timings {
     pub value_fit: f64,
 }
 
+impl Timings {
+    /// The parts by name (as in `bench learn --json`), in the order an iteration runs them.
+    pub fn parts(&self) -> [(&'static str, f64); 6] {
+        [
+            ("sampling", self.sampling),
+            ("advantages", self.advantages),
+            ("policy_gradient", self.policy_gradient),
+            ("conjugate_gradient", self.conjugate_gradient),
+            ("line_search", self.line_search),
+            ("value_fit", self.value_fit),
+        ]
+    }
+}
+
 /// What one iteration measured (one row of `metrics.csv`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IterationStats {

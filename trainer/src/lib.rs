@@ -3,11 +3,15 @@
 //! - [`sim`]: the 2D world simulator (grids, laser, differential drive, episodes, rewards),
 //!   free of learning code so that the SIL harness can reuse it;
 //! - [`maps`]: map_server files, built-in maps, procedural families, rendering;
-//! - [`nn`]: batched forward and backward passes on nalgebra (the start of the learning side);
+//! - [`expert`], [`demos`]: the move_base-style expert planner and its recorded demonstrations;
+//! - [`nn`], [`optim`], [`il`]: batched forward, backward and forward-mode passes on nalgebra,
+//!   Adam, behaviour cloning;
+//! - [`rl`]: CPO and TRPO, checkpoints, resumable runs; [`zoo`]: the paper's Table II recipes;
 //! - [`eval`]: policies on fixed pairs, against the expert;
 //! - [`params`], [`export`]: host-side network parameters and their export to weights files
 //!   through `policy-core`'s encoder and quantiser;
-//! - [`plot`]: PNG training curves and evaluation bars (the paper's Fig. 4 and Fig. 6).
+//! - [`plot`]: PNG training curves and evaluation bars (the paper's Fig. 4 and Fig. 6);
+//! - [`bench`]: simulator and learning speed.
 
 pub mod bench;
 pub mod cli;

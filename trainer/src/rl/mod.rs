@@ -5,7 +5,8 @@
 //! [`rollout`] (sampling), [`gae`] (advantages), [`gaussian`] (the policy, its log-likelihood
 //! gradient and exact Fisher-vector products), [`cg`], [`cpo`] (the step and the line
 //! search), [`value`] (the value function's trust-region fit), [`learner`] (one iteration),
-//! [`checkpoint`] and [`run`] (runs on disk, resume).
+//! [`checkpoint`] and [`run`] (runs on disk, resume), [`export`] (a checkpoint's policy as a
+//! weights file).
 
 pub mod cg;
 pub mod checkpoint;

@@ -14,8 +14,15 @@ name=$2
 out=results/$name
 mkdir -p "$out"
 trainer() { cargo run --release -q -p trainer -- "$@"; }
+# Both files record the same commit: the code that exports them, on a clean tree (writing the
+# first file would otherwise make the second one "-dirty").
+if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
+    echo "commit first: the exports record the commit" >&2
+    exit 1
+fi
+commit=$(git rev-parse HEAD)
 for numeric in f32 int8; do
-    trainer export --checkpoint "$run/checkpoint.bin" --numeric $numeric --name "$name" \
+    trainer export --checkpoint "$run/checkpoint.bin" --numeric $numeric --name "$name" --git-commit "$commit" \
         --out weights/default-$numeric.postcard
     trainer eval --policy weights/default-$numeric.postcard --maps maze,clutter --episodes 100 \
         --json > "$out/eval-$numeric.json"

@@ -157,10 +157,8 @@ impl Demonstrations {
 
     /// Writes the dataset atomically (a temporary file, then a rename).
     pub fn save(&self, path: &Path) -> Result<(), DatasetError> {
-        let name = path.display().to_string();
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, self.to_bytes()).map_err(|e| DatasetError::Io(name.clone(), e))?;
-        std::fs::rename(&tmp, path).map_err(|e| DatasetError::Io(name, e))
+        crate::files::write_atomically(path, &self.to_bytes())
+            .map_err(|e| DatasetError::Io(path.display().to_string(), e))
     }
 
     /// Reads and validates a dataset file.

@@ -14,12 +14,12 @@ use crate::sim::robot::PERIOD;
 use crate::sim::world::World;
 use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// Results on one map, or overall.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalResult {
     /// Episodes.
     pub episodes: usize,
@@ -36,11 +36,12 @@ pub struct EvalResult {
 }
 
 /// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
     /// All maps together.
     pub overall: EvalResult,
     /// Per map.
+    #[serde(default)]
     pub maps: BTreeMap<String, EvalResult>,
 }
 

@@ -19,6 +19,26 @@ pub const OBSERVATION_SCALE: f32 = 1.0 / 127.0;
 pub const SEED_RL_ACTIONS: [ActionRange; 2] =
     [ActionRange { lo: 0.0, hi: 1.0 }, ActionRange { lo: -1.0, hi: 1.0 }];
 
+/// The parameters of an f32 weights file (the inverse of an f32 [`export`]); the caller checks
+/// that `model` is f32.
+pub fn import_f32(model: &policy_core::weights::Model<'_>) -> MlpParams {
+    let le_f32 = |bytes: &[u8]| -> Vec<f32> {
+        bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+    };
+    let layers = model
+        .header()
+        .layer_sizes
+        .windows(2)
+        .zip(model.layers())
+        .map(|(w, l)| crate::params::Dense {
+            inputs: usize::from(w[0]),
+            weights: le_f32(l.weights),
+            bias: le_f32(l.bias),
+        })
+        .collect();
+    MlpParams { layers }
+}
+
 /// Everything about an export except the parameters.
 #[derive(Clone, Debug)]
 pub struct ExportSpec<'a> {

@@ -19,6 +19,7 @@ pub mod demos;
 pub mod eval;
 pub mod expert;
 pub mod export;
+pub mod files;
 pub mod il;
 pub mod maps;
 pub mod nn;

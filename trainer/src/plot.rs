@@ -7,11 +7,11 @@
 //!
 //! Text is drawn with a font embedded in the binary: a CI machine may have no system fonts.
 
+use crate::eval::{EvalReport, EvalResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use serde::Deserialize;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::error::Error;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -250,35 +250,8 @@ pub fn curves(runs: &[(String, Vec<MetricsRow>)], window: usize, out: &Path) -> 
     })
 }
 
-/// One result of `trainer eval --json` (overall or one map); mirrors [`crate::eval::EvalResult`].
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct EvalSummary {
-    /// Episodes.
-    pub episodes: u64,
-    /// Fraction of 1.
-    pub success: f64,
-    /// Fraction of 1.
-    pub timeout: f64,
-    /// Fraction of 1.
-    pub crash: f64,
-    /// Path length relative to the expert, if any episode allowed the comparison.
-    pub lambda_d: Option<f64>,
-    /// Time relative to the expert, likewise.
-    pub lambda_t: Option<f64>,
-}
-
-/// A `trainer eval --json` report: `{"overall": R, "maps": {"NAME": R, ...}}`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-pub struct EvalFile {
-    /// All maps together.
-    pub overall: EvalSummary,
-    /// Per map.
-    #[serde(default)]
-    pub maps: BTreeMap<String, EvalSummary>,
-}
-
 /// Reads a `trainer eval --json` report.
-pub fn read_eval(path: &Path) -> Result<EvalFile, Box<dyn Error>> {
+pub fn read_eval(path: &Path) -> Result<EvalReport, Box<dyn Error>> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?)
 }
@@ -286,9 +259,9 @@ pub fn read_eval(path: &Path) -> Result<EvalFile, Box<dyn Error>> {
 /// Evaluation bars (Fig. 6): per model a horizontal bar stacking success / timeout / crash
 /// (green / orange / red). With several maps among the reports, one group of bars per map, then
 /// the overall group; otherwise the overall group alone.
-pub fn eval_bars(results: &[(String, EvalFile)], out: &Path) -> Result<(), Box<dyn Error>> {
+pub fn eval_bars(results: &[(String, EvalReport)], out: &Path) -> Result<(), Box<dyn Error>> {
     let maps: BTreeSet<&String> = results.iter().flat_map(|(_, r)| r.maps.keys()).collect();
-    let mut bars: Vec<(String, Option<&EvalSummary>)> = Vec::new();
+    let mut bars: Vec<(String, Option<&EvalResult>)> = Vec::new();
     if maps.len() > 1 {
         for &map in &maps {
             for (model, report) in results {
@@ -462,7 +435,7 @@ mod tests {
                 1.0 - success - crash
             );
             let json = format!(r#"{{"overall": {r}, "maps": {{"maze": {r}, "clutter": {r}}}}}"#);
-            serde_json::from_str::<EvalFile>(&json).unwrap()
+            serde_json::from_str::<EvalReport>(&json).unwrap()
         };
         let out = scratch("eval.png");
         eval_bars(&[("il".into(), report(0.6, 0.3)), ("il+rl".into(), report(0.9, 0.05))], &out).unwrap();
@@ -476,7 +449,7 @@ mod tests {
         report.overall.episodes = 3;
         report.overall.success = 1.0;
         report.maps.insert("maze".into(), report.overall.clone());
-        let file: EvalFile = serde_json::from_str(&serde_json::to_string(&report).unwrap()).unwrap();
+        let file: EvalReport = serde_json::from_str(&serde_json::to_string(&report).unwrap()).unwrap();
         assert_eq!((file.overall.episodes, file.overall.success, file.maps.len()), (3, 1.0, 1));
     }
 }

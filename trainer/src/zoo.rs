@@ -9,6 +9,7 @@
 
 use crate::cli::expert::RECIPES as DEMO_RECIPES;
 use crate::demos::{Demonstrations, record};
+use crate::files::write_atomically;
 use crate::il::{BcConfig, clone_to_weights};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
@@ -251,7 +252,7 @@ impl Recipe {
                 if let Some(last) = log.last() {
                     eprintln!("{}: validation L1 {:.4}", self.name, last.validation_l1);
                 }
-                crate::cli::il::write_atomically(&il, &file)?;
+                write_atomically(&il, &file)?;
             }
         }
         let out = dir.join("policy-f32.postcard");
@@ -274,7 +275,7 @@ impl Recipe {
             self.name,
             &crate::cli::export::current_commit(),
         )?;
-        crate::cli::il::write_atomically(&out, &file)?;
+        write_atomically(&out, &file)?;
         eprintln!("{}: wrote {}", self.name, out.display());
         Ok(())
     }

@@ -1,7 +1,7 @@
 //! `trainer export`: write a weights file.
 
-use super::il::write_atomically;
 use crate::export::{ExportSpec, SEED_RL_ACTIONS, export};
+use crate::files::write_atomically;
 use crate::params::MlpParams;
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;

@@ -1,6 +1,7 @@
 //! `trainer il`: behaviour cloning on a demonstrations file, exported as an f32 weights file.
 
 use crate::demos::Demonstrations;
+use crate::files::write_atomically;
 use crate::il::{BcConfig, clone_to_weights};
 use std::path::PathBuf;
 
@@ -72,11 +73,4 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
     write_atomically(&args.out, &file)?;
     eprintln!("wrote {} ({} bytes)", args.out.display(), file.len());
     Ok(())
-}
-
-/// Writes `bytes` to `path.tmp`, then renames it over `path`.
-pub fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
 }

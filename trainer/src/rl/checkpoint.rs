@@ -165,15 +165,8 @@ impl Checkpoint {
 
     /// Writes atomically: to `path.tmp`, flushed to disk, then renamed over `path`.
     pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
-        let io = |error| CheckpointError::Io { path: path.into(), error };
-        let tmp = path.with_extension("tmp");
-        {
-            use std::io::Write;
-            let mut file = std::fs::File::create(&tmp).map_err(io)?;
-            file.write_all(&self.to_bytes()?).map_err(io)?;
-            file.sync_all().map_err(io)?;
-        }
-        std::fs::rename(&tmp, path).map_err(io)
+        crate::files::write_atomically(path, &self.to_bytes()?)
+            .map_err(|error| CheckpointError::Io { path: path.into(), error })
     }
 
     /// The policy.

@@ -150,14 +150,12 @@ impl Learner {
         let clock = Instant::now();
         let value_forwards = self.value.forward_chunks(&batch.observations);
         let advantages = Advantages::estimate(&batch, &predictions(&value_forwards), &self.value, &c);
-        let value_explained_variance =
-            value::explained_variance(&predictions(&value_forwards), &advantages.returns);
         timings.advantages = clock.elapsed().as_secs_f64();
 
         let (case, fraction, kl) = self.update_policy(&batch, &advantages, &mut timings);
 
         let clock = Instant::now();
-        value::fit(
+        let fit = value::fit(
             &mut self.value,
             &batch.observations,
             &value_forwards,
@@ -189,7 +187,7 @@ impl Learner {
             entropy: self.policy.entropy(),
             case,
             line_search_fraction: fraction,
-            value_explained_variance,
+            value_explained_variance: fit.explained_variance_before,
             timings,
         })
     }

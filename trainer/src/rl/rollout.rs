@@ -64,7 +64,6 @@ impl Rollout {
 struct Worker {
     env: Env,
     rng: ChaCha8Rng,
-    quota: usize,
     observation: Vec<f32>,
     observations: Vec<f32>,
     actions: Vec<f64>,
@@ -95,7 +94,6 @@ pub fn collect(
         .map(|k| Worker {
             env: Env::new(worlds.clone(), config, env_seed(seed, k)),
             rng: ChaCha8Rng::seed_from_u64(env_seed(seed ^ ACTION_STREAM, k)),
-            quota,
             observation: vec![0.0; obs_len],
             observations: Vec::with_capacity(obs_len * (quota + 300)),
             actions: Vec::new(),
@@ -121,7 +119,7 @@ pub fn collect(
             let a = policy.sample([means[(0, j)], means[(1, j)]], &mut workers[k].rng);
             workers[k].actions.extend(a);
         }
-        workers.par_iter_mut().filter(|w| w.active).try_for_each(|w| w.step())?;
+        workers.par_iter_mut().filter(|w| w.active).try_for_each(|w| w.step(quota))?;
     }
     let total: usize = workers.iter().map(|w| w.rewards.len()).sum();
     let mut rollout = Rollout {
@@ -146,8 +144,8 @@ pub fn collect(
 
 impl Worker {
     /// Applies the action just sampled (the last two values of `actions`) and records the
-    /// transition; at the end of an episode, resets or stops.
-    fn step(&mut self) -> Result<(), BatchError> {
+    /// transition; at the end of an episode, resets, or stops once `quota` steps are done.
+    fn step(&mut self, quota: usize) -> Result<(), BatchError> {
         let a = &self.actions[self.actions.len() - 2..];
         self.observations.extend_from_slice(&self.observation);
         let t = self.env.step(a[0], a[1]);
@@ -164,7 +162,7 @@ impl Worker {
                 crashed: self.env.crashed(),
             });
             self.episode_start = self.rewards.len();
-            if self.rewards.len() >= self.quota {
+            if self.rewards.len() >= quota {
                 self.active = false;
             } else {
                 self.env.reset().map_err(BatchError::Reset)?;

@@ -10,9 +10,9 @@ use super::checkpoint::{Checkpoint, CheckpointError, NetState};
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
 use super::learner::{IterationStats, Learner, architecture, fresh_value};
-use crate::export::SEED_RL_ACTIONS;
+use crate::export::{SEED_RL_ACTIONS, import_f32};
 use crate::nn::{Activation, Mlp};
-use crate::params::{Dense, MlpParams};
+use crate::params::MlpParams;
 use crate::sim::world::World;
 use policy_core::weights::{Activation as FileActivation, Model, NumericKind};
 use std::io::{IsTerminal, Write};
@@ -80,17 +80,7 @@ pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(Gaussia
                     format!("{}: its hidden activation differs from this run's", path.display()).into()
                 );
             }
-            let layers = h
-                .layer_sizes
-                .windows(2)
-                .zip(model.layers())
-                .map(|(w, l)| Dense {
-                    inputs: usize::from(w[0]),
-                    weights: le_f32(l.weights),
-                    bias: le_f32(l.bias),
-                })
-                .collect();
-            let net = Mlp::from_params(&MlpParams { layers }, hidden, Activation::Tanh);
+            let net = Mlp::from_params(&import_f32(&model), hidden, Activation::Tanh);
             (net, h.actions, format!("{} ({})", path.display(), h.provenance.model))
         }
         Err(e) => return Err(format!("{}: {e}", path.display()).into()),
@@ -106,10 +96,6 @@ pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(Gaussia
         .into());
     }
     Ok((GaussianPolicy { net, log_std, actions }, name))
-}
-
-fn le_f32(bytes: &[u8]) -> Vec<f32> {
-    bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
 }
 
 /// The training worlds of a configuration.

@@ -36,8 +36,6 @@ pub struct ValueFit {
     pub explained_variance_before: f64,
     /// After the step (equal to before when the step was rejected).
     pub explained_variance_after: f64,
-    /// Whether the line search accepted a step.
-    pub accepted: bool,
 }
 
 /// 1 - Var(y - p) / Var(y); 0 when y is constant.
@@ -125,11 +123,7 @@ pub fn fit(
     if let Some((theta, _)) = accepted.as_ref() {
         net.set_flat(theta);
     }
-    ValueFit {
-        explained_variance_before: before,
-        explained_variance_after: after,
-        accepted: accepted.is_some(),
-    }
+    ValueFit { explained_variance_before: before, explained_variance_after: after }
 }
 
 #[cfg(test)]

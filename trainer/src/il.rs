@@ -136,28 +136,31 @@ pub fn train_bc(
     {
         bar.set_style(style.progress_chars("=> "));
     }
+    let units = net.weights[0].nrows();
     for step in 1..=config.steps {
         let batch: Vec<usize> = (0..config.batch).map(|_| train[rng.random_range(0..train.len())]).collect();
-        let (x, y) = gather(data, &batch);
-        let mut uniform = || rng.random::<f32>();
-        let mask = dropout_mask(net.weights[0].nrows(), x.ncols(), config.keep_probability, &mut uniform);
+        // Each half of the batch draws its dropout masks from its own ChaCha8 stream of this
+        // step's seed, inside its task: the masks do not depend on the thread count.
+        let mask_seed = rng.random::<u64>();
+        let values = 2 * batch.len();
         // Two halves of the batch in parallel; the loss gradient is normalised by the whole
         // batch, so the summed gradients equal one pass over it.
-        let half = x.ncols().div_ceil(2);
-        let pass = |start: usize, len: usize| {
-            let xs = x.columns(start, len).into_owned();
-            let ms = mask.columns(start, len).into_owned();
-            let forward = net.forward_with_dropout(&xs, Some((0, &ms)));
-            let (loss, grad) = l1(forward.output(), &y.columns(start, len).into_owned(), &actions, y.len());
+        let (first, second) = batch.split_at(batch.len().div_ceil(2));
+        let pass = |half: &[usize], stream: u64| {
+            let (x, y) = gather(data, half);
+            let mut mask_rng = ChaCha8Rng::seed_from_u64(mask_seed);
+            mask_rng.set_stream(stream);
+            let mask = dropout_mask(units, x.ncols(), config.keep_probability, &mut mask_rng);
+            let forward = net.forward_with_dropout(&x, Some((0, &mask)));
+            let (loss, grad) = l1(forward.output(), &y, &actions, values);
             (loss, net.backward(&forward, &grad))
         };
-        let ((loss_a, mut gradients), (loss_b, rest)) =
-            rayon::join(|| pass(0, half), || pass(half, x.ncols() - half));
+        let ((loss_a, mut gradients), (loss_b, rest)) = rayon::join(|| pass(first, 0), || pass(second, 1));
         gradients.add_assign(&rest);
-        let loss = (loss_a + loss_b) / y.len() as f64;
+        let loss = (loss_a + loss_b) / values as f64;
         adam.step(net, &gradients);
         if step % config.log_every.max(1) == 0 || step == config.steps {
-            let (sum, _) = l1(net.forward(&vx).output(), &vy, &actions, vy.len());
+            let (sum, _) = l1(&net.predict_chunks(&vx), &vy, &actions, vy.len());
             let validation_l1 = sum / vy.len().max(1) as f64;
             let entry = BcLog { step, train_l1: loss, validation_l1 };
             let line = format!("step {step}: train L1 {loss:.4}, validation L1 {validation_l1:.4}");

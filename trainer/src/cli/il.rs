@@ -43,6 +43,18 @@ pub struct IlArgs {
 /// Trains and exports.
 pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
     let data = Demonstrations::load(&args.demos)?;
+    if !(args.keep > 0.0 && args.keep <= 1.0) {
+        return Err(format!("--keep {} is not a probability in (0, 1]", args.keep).into());
+    }
+    if args.batch == 0 || data.is_empty() {
+        return Err(format!(
+            "nothing to train on: batch {}, {} pairs in {}",
+            args.batch,
+            data.len(),
+            args.demos.display()
+        )
+        .into());
+    }
     let config = BcConfig {
         learning_rate: args.learning_rate,
         batch: args.batch,

@@ -70,7 +70,8 @@ pub enum BenchCommand {
         /// Behaviour-cloning steps to time.
         #[arg(long, default_value_t = 200)]
         bc_steps: usize,
-        /// Print JSON: {"seconds_per_iteration": .., "parts": {..}, "bc_step_ms": ..}.
+        /// Print JSON: {"seconds_per_iteration": .., "parts": {..}, "bc_step_ms": ..,
+        /// "gemm_gmacs": .., "reference_gemm_gmacs": .., "sim_steps_per_sec_per_core": .., ..}.
         #[arg(long)]
         json: bool,
     },
@@ -91,19 +92,40 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
                 println!(
-                    "one CPO iteration, {} steps, paper network, {} threads: {:.2} s",
-                    r.steps, r.threads, r.seconds_per_iteration
+                    "one CPO iteration, paper network for policy and value, {} threads: {:.2} s for {} steps, \
+                     {:.2} s per 60,000",
+                    r.threads, r.measured_seconds, r.steps, r.seconds_per_iteration
+                );
+                println!(
+                    "  (Fisher products on every {}th state, {} CG iterations, damping {})",
+                    r.fisher_every, r.cg_iterations, r.damping
                 );
                 for (name, s) in r.parts.parts() {
-                    println!("  {name:<20} {s:>7.2} s");
+                    println!("  {name:<12} {s:>7.2} s per 60,000 steps");
                 }
                 println!("  bottleneck: {}", r.bottleneck);
                 println!("behaviour-cloning step, batch 128: {:.2} ms", r.bc_step_ms);
+                println!("300x1000 layer forward at batch 8192, one thread:");
+                let k = &r.gemm_kernels;
+                for f in std::iter::once(&k.trainer).chain(&k.references) {
+                    println!("  {:<60} {:>6.1} G multiply-adds/s", f.name, f.gmacs);
+                }
+                if let Some(why) = &k.openblas_missing {
+                    println!("  (no OpenBLAS reference: {why})");
+                }
+                println!(
+                    "  trainer / best reference: {:.0}%",
+                    100.0 * r.gemm_gmacs / r.reference_gemm_gmacs.max(f64::MIN_POSITIVE)
+                );
+                println!(
+                    "environment steps per second, one core, 720 beams: {:.0}",
+                    r.sim_steps_per_sec_per_core
+                );
             }
             return Ok(());
         }
     };
-    let result = bench_sim(world(map)?, *seconds);
+    let result = bench_sim(world(map)?, *seconds)?;
     if *json {
         println!("{}", serde_json::to_string(&result)?);
     } else {

@@ -12,7 +12,7 @@
 //! through its dual, in closed form. When no x meets both constraints the step only reduces
 //! the cost (recovery). The caller moves to theta - fraction * direction.
 
-use super::cg::{conjugate_gradient, dot};
+use super::cg::{conjugate_gradients, dot};
 
 /// Guard added to denominators (seed `EPS = 1e-8`).
 const EPS: f64 = 1e-8;
@@ -48,30 +48,36 @@ pub struct Step {
     pub case: Case,
 }
 
-/// Computes the CPO step. `fvp` multiplies by F (damped); `b = None` means TRPO.
+/// Computes the CPO step. `fvp` multiplies each of its vectors by F (damped); `b = None`
+/// means TRPO. With a cost gradient, the two systems F v = g and F w = b run in lockstep, so
+/// each pass over the Fisher batch serves both (the same arithmetic as two solves in a row).
 pub fn cpo_step(
-    mut fvp: impl FnMut(&[f64]) -> Vec<f64>,
+    mut fvp: impl FnMut(&[&[f64]]) -> Vec<Vec<f64>>,
     g: &[f64],
     b: Option<&[f64]>,
     c: f64,
     delta: f64,
     cg_iterations: usize,
 ) -> Step {
-    let v = conjugate_gradient(&mut fvp, g, cg_iterations);
-    let approx_g = fvp(&v);
-    let q = dot(&approx_g, &v);
-    let trpo = |v: Vec<f64>, case| {
+    let b_norm = b.map_or(0.0, |b| dot(b, b).sqrt());
+    let trpo = |v: Vec<f64>, q: f64, case| {
         let lam = (q / delta).sqrt();
         Step { direction: v.iter().map(|x| x / (lam + EPS)).collect(), case }
     };
-    let b_norm = b.map_or(0.0, |b| dot(b, b).sqrt());
     let Some(b) = b.filter(|_| b_norm * b_norm >= 1e-8) else {
-        return trpo(v, Case::NoCostGradient);
+        let v = conjugate_gradients(&mut fvp, &[g], cg_iterations).remove(0);
+        let q = dot(&fvp(&[&v]).remove(0), &v);
+        return trpo(v, q, Case::NoCostGradient);
     };
     let unit: Vec<f64> = b.iter().map(|x| x / b_norm).collect();
-    let w: Vec<f64> = conjugate_gradient(&mut fvp, &unit, cg_iterations).iter().map(|x| x * b_norm).collect();
+    let mut solutions = conjugate_gradients(&mut fvp, &[g, &unit], cg_iterations).into_iter();
+    let (v, w_unit) = (solutions.next().unwrap_or_default(), solutions.next().unwrap_or_default());
+    let w: Vec<f64> = w_unit.iter().map(|x| x * b_norm).collect();
+    let mut products = fvp(&[&v, &w]).into_iter();
+    let (approx_g, fw) = (products.next().unwrap_or_default(), products.next().unwrap_or_default());
+    let q = dot(&approx_g, &v);
     let r = dot(&w, &approx_g);
-    let s = dot(&w, &fvp(&w));
+    let s = dot(&w, &fw);
     let a_coef = q - r * r / s;
     let b_coef = delta - c * c / s;
     let case = if c < 0.0 && b_coef < 0.0 {
@@ -84,7 +90,7 @@ pub fn cpo_step(
         Case::Recovery
     };
     match case {
-        Case::FeasibleUnconstrained => trpo(v, case),
+        Case::FeasibleUnconstrained => trpo(v, q, case),
         Case::Recovery => {
             let scale = (delta / (s + EPS)).sqrt();
             Step { direction: w.iter().map(|x| x * scale).collect(), case }
@@ -150,8 +156,8 @@ mod tests {
     use super::*;
 
     /// F = L L^T for L = [[1, 0], [0.6, 0.8]] (so F = [[1, 0.6], [0.6, 1]]).
-    fn fisher(v: &[f64]) -> Vec<f64> {
-        vec![v[0] + 0.6 * v[1], 0.6 * v[0] + v[1]]
+    fn fisher(vs: &[&[f64]]) -> Vec<Vec<f64>> {
+        vs.iter().map(|v| vec![v[0] + 0.6 * v[1], 0.6 * v[0] + v[1]]).collect()
     }
 
     /// The optimum of min g.x s.t. b.x + c <= 0, x^T F x <= delta, by brute force: the optimum

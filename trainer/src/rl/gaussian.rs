@@ -97,67 +97,89 @@ impl GaussianPolicy {
         total / n
     }
 
-    /// Gradient of sum_j weight_j log pi(a_j | s_j) over the chunked batch: `weight[j]` is
-    /// the per-sample coefficient, e.g. -A_j / N.
-    pub fn weighted_log_prob_gradient(
+    /// Gradients of sum_j weight_j log pi(a_j | s_j) over the batch `observations`, one per
+    /// weight vector: `weights[r][j]` is the per-sample coefficient of the r-th, e.g. -A_j / N.
+    /// The vectors share one forward and backward pass, chunk by chunk
+    /// ([`Mlp::gradient_chunks`]). Also returns the network's outputs on the batch.
+    pub fn weighted_log_prob_gradients(
         &self,
-        forwards: &[Forward],
+        observations: &DMatrix<f32>,
         actions: &DMatrix<f64>,
-        weight: &[f64],
-    ) -> Vec<f64> {
+        weights: &[&[f64]],
+    ) -> (DMatrix<f32>, Vec<Vec<f64>>) {
         let s = self.std();
         // d log pi / d mean_k = (a_k - mean_k) / sigma_k^2; d mean_k / d tanh_k = half width.
-        let net_grad: Gradients = self.net.backward_chunks(forwards, |first, f| {
-            let out = f.output();
-            DMatrix::from_fn(2, out.ncols(), |k, j| {
-                let col = first + j;
-                let mean = f64::from(self.actions[k].denormalise(out[(k, j)]));
-                (weight[col] * (actions[(k, col)] - mean) / (s[k] * s[k]) * half_width(&self.actions[k]))
-                    as f32
-            })
+        let (outputs, net_grads) = self.net.gradient_chunks(observations, weights.len(), |first, out| {
+            weights
+                .iter()
+                .map(|weight| {
+                    DMatrix::from_fn(2, out.ncols(), |k, j| {
+                        let col = first + j;
+                        let mean = f64::from(self.actions[k].denormalise(out[(k, j)]));
+                        (weight[col] * (actions[(k, col)] - mean) / (s[k] * s[k])
+                            * half_width(&self.actions[k])) as f32
+                    })
+                })
+                .collect()
         });
-        let mut g = net_grad.to_flat();
-        // d log pi / d log sigma_k = z_k^2 - 1.
-        for k in 0..2 {
-            let mut total = 0.0;
-            let mut col = 0;
-            for f in forwards {
-                let out = f.output();
-                for j in 0..out.ncols() {
-                    let mean = f64::from(self.actions[k].denormalise(out[(k, j)]));
-                    let z = (actions[(k, col)] - mean) / s[k];
-                    total += weight[col] * (z * z - 1.0);
-                    col += 1;
+        let means = self.means(&outputs);
+        let gradients = net_grads
+            .iter()
+            .zip(weights)
+            .map(|(net_grad, weight)| {
+                let mut g = net_grad.to_flat();
+                // d log pi / d log sigma_k = z_k^2 - 1.
+                for k in 0..2 {
+                    let total: f64 = (0..means.ncols())
+                        .map(|j| {
+                            let z = (actions[(k, j)] - means[(k, j)]) / s[k];
+                            weight[j] * (z * z - 1.0)
+                        })
+                        .sum();
+                    g.push(total);
                 }
-            }
-            g.push(total);
-        }
-        g
+                g
+            })
+            .collect();
+        (outputs, gradients)
     }
 
-    /// The Fisher-vector product F v of the mean KL at the current parameters, on the cached
-    /// forward passes `forwards` (of the current network), plus `damping` v.
-    pub fn fisher_vector_product(&self, forwards: &[Forward], v: &[f64], damping: f64) -> Vec<f64> {
-        let n_net = v.len() - 2;
-        let direction = Gradients::from_flat(&self.net, &v[..n_net]);
+    /// The Fisher-vector products F v of the mean KL at the current parameters, on the cached
+    /// forward passes `forwards` (of the current network), plus `damping` v, for each v of
+    /// `vs`. The vectors share each chunk's pass; each product is the same as alone.
+    pub fn fisher_vector_products(&self, forwards: &[Forward], vs: &[&[f64]], damping: f64) -> Vec<Vec<f64>> {
+        let directions: Vec<Gradients> =
+            vs.iter().map(|v| Gradients::from_flat(&self.net, &v[..v.len() - 2])).collect();
         let s = self.std();
         let n: usize = forwards.iter().map(|f| f.output().ncols()).sum();
         let scale = 1.0 / n.max(1) as f64;
         // J^T Sigma^-1 J v / N, with J the Jacobian of the physical mean: the tanh output's
         // Jacobian times the half width on each side.
-        let product = self.net.backward_chunks(forwards, |_, f| {
-            let jv = self.net.jvp(f, &direction);
-            DMatrix::from_fn(2, jv.ncols(), |k, j| {
-                let h = half_width(&self.actions[k]);
-                (f64::from(jv[(k, j)]) * h * h / (s[k] * s[k]) * scale) as f32
-            })
+        let products = self.net.backward_chunks(forwards, vs.len(), |_, f| {
+            directions
+                .iter()
+                .map(|direction| {
+                    let jv = self.net.jvp(f, direction);
+                    DMatrix::from_fn(2, jv.ncols(), |k, j| {
+                        let h = half_width(&self.actions[k]);
+                        (f64::from(jv[(k, j)]) * h * h / (s[k] * s[k]) * scale) as f32
+                    })
+                })
+                .collect()
         });
-        let mut out = product.to_flat();
-        out.extend([2.0 * v[n_net], 2.0 * v[n_net + 1]]);
-        for (o, vi) in out.iter_mut().zip(v) {
-            *o += damping * vi;
-        }
-        out
+        products
+            .iter()
+            .zip(vs)
+            .map(|(product, v)| {
+                let n_net = v.len() - 2;
+                let mut out = product.to_flat();
+                out.extend([2.0 * v[n_net], 2.0 * v[n_net + 1]]);
+                for (o, vi) in out.iter_mut().zip(v.iter()) {
+                    *o += damping * vi;
+                }
+                out
+            })
+            .collect()
     }
 }
 
@@ -215,7 +237,7 @@ mod tests {
         }
         for trial in 0..3 {
             let v: Vec<f64> = (0..n).map(|k| (((k + 7 * trial) * 13 % 11) as f64 / 11.0) - 0.45).collect();
-            let fv = pi.fisher_vector_product(&forwards, &v, 0.0);
+            let fv = pi.fisher_vector_products(&forwards, &[&v], 0.0).remove(0);
             for i in 0..n {
                 let reference: f64 = (0..n).map(|j| hessian[i][j] * v[j]).sum();
                 assert!(
@@ -234,8 +256,9 @@ mod tests {
         let x = states(7);
         let actions = DMatrix::from_fn(2, 7, |k, j| 0.3 * (j as f64) - 0.5 + 0.2 * k as f64);
         let w: Vec<f64> = (0..7).map(|j| (j as f64 - 3.0) * 0.4).collect();
-        let forwards = pi.net.forward_chunks(&x);
-        let g = pi.weighted_log_prob_gradient(&forwards, &actions, &w);
+        let (outputs, mut g) = pi.weighted_log_prob_gradients(&x, &actions, &[&w]);
+        assert_eq!(&outputs, pi.net.forward(&x).output());
+        let g = g.remove(0);
         let objective = |theta: &[f64]| {
             let mut p = pi.clone();
             p.set_flat(theta);

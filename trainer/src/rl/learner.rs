@@ -7,7 +7,7 @@ use super::cpo::{Case, cpo_step, line_search};
 use super::gae::{discounted_to_go, gae};
 use super::gaussian::GaussianPolicy;
 use super::rollout::{Rollout, collect};
-use super::value::{self, ValueFitConfig, every_kth_column, predictions};
+use super::value::{self, Regression, ValueFitConfig, every_kth_column};
 use crate::nn::{Activation, Mlp};
 use crate::params::MlpParams;
 use crate::sim::batch::{BatchError, env_seed};
@@ -23,15 +23,18 @@ use std::time::Instant;
 pub struct Timings {
     /// Environments and the policy's forward passes while acting.
     pub sampling: f64,
-    /// Value predictions, GAE, returns, cost-to-go.
+    /// Returns, the value function's pass over the batch (its predictions, and the gradient
+    /// of its squared error that the value fit starts from), GAE, cost-to-go.
     pub advantages: f64,
-    /// Forward pass on the batch and the gradients g (loss) and b (cost).
+    /// One forward and backward pass on the batch for the gradients g (loss) and b (cost).
+    #[serde(rename = "gradient")]
     pub policy_gradient: f64,
-    /// Conjugate gradient on Fisher-vector products (both solves).
+    /// Conjugate gradient on Fisher-vector products (both solves, in lockstep).
+    #[serde(rename = "cg")]
     pub conjugate_gradient: f64,
     /// Line search (a forward pass on the batch per candidate).
     pub line_search: f64,
-    /// Value-function fit.
+    /// Value-function fit from that gradient: Fisher-vector products, CG, line search.
     pub value_fit: f64,
 }
 
@@ -41,11 +44,23 @@ impl Timings {
         [
             ("sampling", self.sampling),
             ("advantages", self.advantages),
-            ("policy_gradient", self.policy_gradient),
-            ("conjugate_gradient", self.conjugate_gradient),
+            ("gradient", self.policy_gradient),
+            ("cg", self.conjugate_gradient),
             ("line_search", self.line_search),
             ("value_fit", self.value_fit),
         ]
+    }
+
+    /// Every part times `factor` (e.g. to a per-60,000-step figure).
+    pub fn scaled(&self, factor: f64) -> Timings {
+        Timings {
+            sampling: self.sampling * factor,
+            advantages: self.advantages * factor,
+            policy_gradient: self.policy_gradient * factor,
+            conjugate_gradient: self.conjugate_gradient * factor,
+            line_search: self.line_search * factor,
+            value_fit: self.value_fit * factor,
+        }
     }
 }
 
@@ -148,8 +163,11 @@ impl Learner {
         timings.sampling = clock.elapsed().as_secs_f64();
 
         let clock = Instant::now();
-        let value_forwards = self.value.forward_chunks(&batch.observations);
-        let advantages = Advantages::estimate(&batch, &predictions(&value_forwards), &self.value, &c);
+        let returns = discounted_returns(&batch, c.gamma);
+        // The value function's one pass over the batch: the predictions GAE needs and the
+        // gradient its fit starts from (both at the current parameters).
+        let regression = Regression::at(&self.value, &batch.observations, &returns);
+        let advantages = Advantages::estimate(&batch, &regression.predictions, returns, &self.value, &c);
         timings.advantages = clock.elapsed().as_secs_f64();
 
         let (case, fraction, kl) = self.update_policy(&batch, &advantages, &mut timings);
@@ -158,8 +176,8 @@ impl Learner {
         let fit = value::fit(
             &mut self.value,
             &batch.observations,
-            &value_forwards,
             &advantages.returns,
+            &regression,
             ValueFitConfig {
                 max_kl: c.value_max_kl,
                 cg_iterations: c.cg_iterations,
@@ -203,8 +221,22 @@ impl Learner {
         let clock = Instant::now();
         let n = batch.len().max(1) as f64;
         let n_episodes = batch.episodes.len().max(1) as f64;
-        let forwards = self.policy.net.forward_chunks(&batch.observations);
-        let old_means = self.policy.means(&Mlp::outputs(&forwards));
+        let weights: Vec<f64> = adv.reward.iter().map(|a| -a / n).collect();
+        let cost_weights: Vec<f64> = adv.cost.iter().map(|a| a / n_episodes).collect();
+        // g and (for CPO) b share one pass over the batch.
+        let (outputs, gradients) = match c.algorithm {
+            Algorithm::Cpo => self.policy.weighted_log_prob_gradients(
+                &batch.observations,
+                &batch.actions,
+                &[&weights, &cost_weights],
+            ),
+            Algorithm::Trpo => {
+                self.policy.weighted_log_prob_gradients(&batch.observations, &batch.actions, &[&weights])
+            }
+        };
+        let mut gradients = gradients.into_iter();
+        let (g, b) = (gradients.next().unwrap_or_default(), gradients.next());
+        let old_means = self.policy.means(&outputs);
         let old_log_probs = self.policy.log_probs(&old_means, &batch.actions);
         // The seed's loss, mean(-log pi(a|s) A) (cpo.py l.110-119), and its cost surrogate,
         // sum(ratio A_C) / episodes; at the old parameters the ratio is 1.
@@ -214,16 +246,6 @@ impl Learner {
         };
         let old_loss = loss_of(&old_log_probs);
         let old_cost = cost_of(&mut std::iter::repeat_n(1.0, batch.len()));
-        let weights: Vec<f64> = adv.reward.iter().map(|a| -a / n).collect();
-        let g = self.policy.weighted_log_prob_gradient(&forwards, &batch.actions, &weights);
-        let cost_weights: Vec<f64> = adv.cost.iter().map(|a| a / n_episodes).collect();
-        let b = match c.algorithm {
-            Algorithm::Cpo => {
-                Some(self.policy.weighted_log_prob_gradient(&forwards, &batch.actions, &cost_weights))
-            }
-            Algorithm::Trpo => None,
-        };
-        drop(forwards);
         timings.policy_gradient = clock.elapsed().as_secs_f64();
 
         let clock = Instant::now();
@@ -231,7 +253,7 @@ impl Learner {
             self.policy.net.forward_chunks(&every_kth_column(&batch.observations, c.fisher_subsample));
         let policy = &self.policy;
         let step = cpo_step(
-            |v| policy.fisher_vector_product(&fisher_forwards, v, c.damping),
+            |vs| policy.fisher_vector_products(&fisher_forwards, vs, c.damping),
             &g,
             b.as_deref(),
             adv.discounted_cost - c.cost_limit,
@@ -249,7 +271,7 @@ impl Learner {
         let mut accepted_kl = 0.0;
         let found = line_search(&theta, &step.direction, c.backtracks, c.backtrack_ratio, |candidate| {
             trial.set_flat(candidate);
-            let means = trial.means(&Mlp::outputs(&trial.net.forward_chunks(&batch.observations)));
+            let means = trial.means(&trial.net.predict_chunks(&batch.observations));
             let kl = trial.mean_kl(&means, policy, &old_means);
             let log_probs = trial.log_probs(&means, &batch.actions);
             let loss_ok = !step.case.checks_loss() || loss_of(&log_probs) < old_loss;
@@ -287,8 +309,18 @@ struct Advantages {
     discounted_cost: f64,
 }
 
+/// Monte-Carlo discounted returns of every step, episode by episode: the value targets.
+fn discounted_returns(batch: &Rollout, gamma: f64) -> Vec<f64> {
+    let mut returns = vec![0.0; batch.len()];
+    for episode in &batch.episodes {
+        let range = episode.start..episode.start + episode.len;
+        returns[range.clone()].copy_from_slice(&discounted_to_go(&batch.rewards[range], gamma));
+    }
+    returns
+}
+
 impl Advantages {
-    fn estimate(batch: &Rollout, values: &[f64], value: &Mlp, c: &RlConfig) -> Self {
+    fn estimate(batch: &Rollout, values: &[f64], returns: Vec<f64>, value: &Mlp, c: &RlConfig) -> Self {
         let obs_len = batch.observations.nrows();
         let last =
             DMatrix::from_fn(obs_len, batch.episodes.len(), |i, j| batch.episodes[j].last_observation[i]);
@@ -298,19 +330,17 @@ impl Advantages {
             value.forward(&last).output().iter().map(|&v| f64::from(v)).collect()
         };
         let n = batch.len();
-        let (mut reward, mut cost, mut returns) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut reward, mut cost) = (vec![0.0; n], vec![0.0; n]);
         let (mut discounted_return, mut discounted_cost) = (0.0, 0.0);
         for (e, episode) in batch.episodes.iter().enumerate() {
             let range = episode.start..episode.start + episode.len;
             let r = &batch.rewards[range.clone()];
             let a = gae(r, &values[range.clone()], last_values[e], c.gamma, c.lambda);
-            let g = discounted_to_go(r, c.gamma);
             let k = discounted_to_go(&batch.costs[range.clone()], c.cost_gamma * c.cost_lambda);
-            discounted_return += g.first().copied().unwrap_or(0.0);
+            discounted_return += returns.get(episode.start).copied().unwrap_or(0.0);
             discounted_cost +=
                 discounted_to_go(&batch.costs[range.clone()], c.cost_gamma).first().copied().unwrap_or(0.0);
             reward[range.clone()].copy_from_slice(&a);
-            returns[range.clone()].copy_from_slice(&g);
             cost[range].copy_from_slice(&k);
         }
         if c.center_advantages {
@@ -373,8 +403,9 @@ mod tests {
                 let batch =
                     collect(&learner.policy, &learner.worlds, learner.episode_config(), 6, 1500, 77 + i)
                         .unwrap();
-                let values = predictions(&learner.value.forward_chunks(&batch.observations));
-                let adv = Advantages::estimate(&batch, &values, &learner.value, &config);
+                let returns = discounted_returns(&batch, config.gamma);
+                let values = Regression::at(&learner.value, &batch.observations, &returns).predictions;
+                let adv = Advantages::estimate(&batch, &values, returns, &learner.value, &config);
                 let old = learner.policy.clone();
                 let (case, fraction, kl) = learner.update_policy(&batch, &adv, &mut Timings::default());
                 if algorithm == Algorithm::Trpo {

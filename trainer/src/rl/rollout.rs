@@ -1,5 +1,5 @@
-//! Sampling one iteration's batch: environments in lockstep, one network forward pass per
-//! step for all of them, Gaussian actions sent unclipped (the simulated base clamps them, as
+//! Sampling one iteration's batch: environments in lockstep groups, one network forward pass
+//! per step for each group, Gaussian actions sent unclipped (the simulated base clamps them, as
 //! Stage does; facts §2, §10.6).
 //!
 //! Determinism: environment k of iteration i draws its episodes and its action noise from
@@ -74,6 +74,37 @@ struct Worker {
     active: bool,
 }
 
+/// Environments stepped in lockstep by one task: each group runs its own loop (one forward
+/// pass for its environments, then their steps) on one thread, so the groups' passes and
+/// simulator steps overlap on all cores with no barrier per step. Fixed, so that a batch does
+/// not depend on the thread count; 16 keeps the forward pass's matrix products at about 70% of
+/// their large-batch speed (`trainer bench learn`) with four groups for the seed's 64
+/// environments.
+const ENVIRONMENT_GROUP: usize = 16;
+
+/// Steps the environments of `group` until each has done `quota` steps and finished its
+/// episode.
+fn act_until_done(
+    policy: &GaussianPolicy,
+    group: &mut [Worker],
+    quota: usize,
+    obs_len: usize,
+) -> Result<(), BatchError> {
+    loop {
+        let active: Vec<usize> = (0..group.len()).filter(|&k| group[k].active).collect();
+        if active.is_empty() {
+            return Ok(());
+        }
+        let x = DMatrix::from_fn(obs_len, active.len(), |i, j| group[active[j]].observation[i]);
+        let means = policy.means(policy.net.forward(&x).output());
+        for (j, &k) in active.iter().enumerate() {
+            let a = policy.sample([means[(0, j)], means[(1, j)]], &mut group[k].rng);
+            group[k].actions.extend(a);
+            group[k].step(quota)?;
+        }
+    }
+}
+
 /// Added to the iteration seed for the action-noise streams, so that they differ from the
 /// episode streams of the same environment.
 const ACTION_STREAM: u64 = 0xA5A5_5A5A_0F0F_F0F0;
@@ -108,19 +139,9 @@ pub fn collect(
         w.env.reset().map_err(BatchError::Reset)?;
         w.env.observe(&mut w.observation).map(|_| ()).map_err(BatchError::Observation)
     })?;
-    loop {
-        let active: Vec<usize> = (0..workers.len()).filter(|&k| workers[k].active).collect();
-        if active.is_empty() {
-            break;
-        }
-        let x = DMatrix::from_fn(obs_len, active.len(), |i, j| workers[active[j]].observation[i]);
-        let means = policy.means(policy.net.forward(&x).output());
-        for (j, &k) in active.iter().enumerate() {
-            let a = policy.sample([means[(0, j)], means[(1, j)]], &mut workers[k].rng);
-            workers[k].actions.extend(a);
-        }
-        workers.par_iter_mut().filter(|w| w.active).try_for_each(|w| w.step(quota))?;
-    }
+    workers
+        .par_chunks_mut(ENVIRONMENT_GROUP)
+        .try_for_each(|group| act_until_done(policy, group, quota, obs_len))?;
     let total: usize = workers.iter().map(|w| w.rewards.len()).sum();
     let mut rollout = Rollout {
         observations: DMatrix::zeros(obs_len, total),

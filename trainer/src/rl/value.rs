@@ -7,9 +7,9 @@
 //! mean (V_new - V_old)^2 / (2 sigma^2) under the limit, so its Fisher matrix is
 //! J^T J / (N sigma^2).
 
-use super::cg::{conjugate_gradient, dot};
+use super::cg::{conjugate_gradients, dot};
 use super::cpo::line_search;
-use crate::nn::{Forward, Gradients, Mlp};
+use crate::nn::{Gradients, Mlp};
 use nalgebra::DMatrix;
 
 /// Settings of the fit.
@@ -53,9 +53,31 @@ pub fn explained_variance(predictions: &[f64], targets: &[f64]) -> f64 {
     1.0 - var(&mut predictions.iter().zip(targets).map(|(p, y)| y - p), n) / vy
 }
 
-/// The predictions of chunked forward passes.
-pub fn predictions(forwards: &[Forward]) -> Vec<f64> {
-    Mlp::outputs(forwards).iter().map(|&v| f64::from(v)).collect()
+/// The value function's pass over a batch at its current parameters: one forward and one
+/// backward pass per chunk ([`Mlp::gradient_chunks`]), no activations kept.
+#[derive(Clone, Debug)]
+pub struct Regression {
+    /// V(s) of every column.
+    pub predictions: Vec<f64>,
+    /// Gradient of the mean squared error towards the targets, flat ([`Mlp::flat`]'s order).
+    pub gradient: Vec<f64>,
+}
+
+impl Regression {
+    /// The pass of `net` over `x` towards `targets`.
+    pub fn at(net: &Mlp, x: &DMatrix<f32>, targets: &[f64]) -> Self {
+        let n = targets.len().max(1) as f64;
+        // d MSE / d V_j = 2 (V_j - y_j) / N.
+        let (outputs, mut gradients) = net.gradient_chunks(x, 1, |first, out| {
+            vec![DMatrix::from_fn(1, out.ncols(), |_, j| {
+                (2.0 * (f64::from(out[(0, j)]) - targets[first + j]) / n) as f32
+            })]
+        });
+        Regression {
+            predictions: outputs.iter().map(|&v| f64::from(v)).collect(),
+            gradient: gradients.pop().map(|g| g.to_flat()).unwrap_or_default(),
+        }
+    }
 }
 
 fn mse(p: &[f64], y: &[f64]) -> f64 {
@@ -69,42 +91,37 @@ pub fn every_kth_column(x: &DMatrix<f32>, k: usize) -> DMatrix<f32> {
     DMatrix::from_fn(x.nrows(), n, |i, j| x[(i, j * k)])
 }
 
-/// One trust-region step of `net` towards `targets` on inputs `x` (whose forward passes at the
-/// current parameters are `forwards`).
+/// One trust-region step of `net` towards `targets` on inputs `x`, from its pass over them
+/// at the current parameters (`start`).
 pub fn fit(
     net: &mut Mlp,
     x: &DMatrix<f32>,
-    forwards: &[Forward],
     targets: &[f64],
+    start: &Regression,
     config: ValueFitConfig,
 ) -> ValueFit {
-    let old = predictions(forwards);
-    let before = explained_variance(&old, targets);
-    let old_mse = mse(&old, targets);
+    let old = &start.predictions;
+    let before = explained_variance(old, targets);
+    let old_mse = mse(old, targets);
     let variance = old_mse.max(1e-8);
     let n = targets.len().max(1) as f64;
-    // d MSE / d V_j = 2 (V_j - y_j) / N.
-    let gradient = net
-        .backward_chunks(forwards, |first, f| {
-            DMatrix::from_fn(1, f.output().ncols(), |_, j| {
-                (2.0 * (old[first + j] - targets[first + j]) / n) as f32
-            })
-        })
-        .to_flat();
+    let gradient = &start.gradient;
     let sub = net.forward_chunks(&every_kth_column(x, config.fisher_subsample));
     let m: usize = sub.iter().map(|f| f.output().ncols()).sum();
     let fvp = |v: &[f64]| {
         let direction = Gradients::from_flat(net, v);
         let scale = 1.0 / (m.max(1) as f64 * variance);
-        let mut out = net
-            .backward_chunks(&sub, |_, f| net.jvp(f, &direction).map(|t| (f64::from(t) * scale) as f32))
+        let mut out = net.backward_chunks(&sub, 1, |_, f| {
+            vec![net.jvp(f, &direction).map(|t| (f64::from(t) * scale) as f32)]
+        })[0]
             .to_flat();
         for (o, v) in out.iter_mut().zip(v) {
             *o += config.damping * v;
         }
         out
     };
-    let s = conjugate_gradient(&fvp, &gradient, config.cg_iterations);
+    let s = conjugate_gradients(|vs| vs.iter().map(|v| fvp(v)).collect(), &[gradient], config.cg_iterations)
+        .remove(0);
     let sfs = dot(&s, &fvp(&s));
     let full: Vec<f64> = s.iter().map(|x| x * (2.0 * config.max_kl / sfs.max(1e-12)).sqrt()).collect();
     let theta = net.flat();
@@ -112,8 +129,8 @@ pub fn fit(
     let mut after = before;
     let accepted = line_search(&theta, &full, config.backtracks, config.backtrack_ratio, |candidate| {
         trial.set_flat(candidate);
-        let p = predictions(&trial.forward_chunks(x));
-        let kl = p.iter().zip(&old).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / (2.0 * variance * n);
+        let p: Vec<f64> = trial.predict_chunks(x).iter().map(|&v| f64::from(v)).collect();
+        let kl = p.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / (2.0 * variance * n);
         let ok = mse(&p, targets) < old_mse && kl < config.max_kl;
         if ok {
             after = explained_variance(&p, targets);
@@ -156,10 +173,10 @@ mod tests {
         };
         let mut last = None;
         for _ in 0..30 {
-            let before = predictions(&net.forward_chunks(&x));
-            let forwards = net.forward_chunks(&x);
-            let fit = fit(&mut net, &x, &forwards, &y, config);
-            let after = predictions(&net.forward_chunks(&x));
+            let start = Regression::at(&net, &x, &y);
+            let before = start.predictions.clone();
+            let fit = fit(&mut net, &x, &y, &start, config);
+            let after: Vec<f64> = net.forward(&x).output().iter().map(|&v| f64::from(v)).collect();
             let variance = mse(&before, &y);
             let kl =
                 before.iter().zip(&after).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / (400.0 * variance);

@@ -1,78 +1,21 @@
-//! Host-side networks on nalgebra: batched forward and backward passes of a dense MLP, for
+//! Host-side networks: batched forward, backward and forward-mode passes of a dense MLP, for
 //! the policy (tanh output) and value functions (linear output).
 //!
 //! Batches are matrices with one sample per column (`inputs x batch`), so each layer is one
-//! matrix product `Z = W X + b 1^T` (nalgebra hands it to matrixmultiply's SIMD kernels).
-//! The layout of `W` (`outputs x inputs`) is the weights file's row-major one, so export is a
-//! copy.
+//! matrix product `Z = W X + b 1^T` ([`kernel`]). The layout of `W` (`outputs x inputs`) is the
+//! weights file's row-major one, so export is a copy. Large batches run as fixed chunks of
+//! [`CHUNK`] columns in parallel; gradients are summed over fixed groups of [`GROUP`] chunks,
+//! then over the groups in order, so every result is the same on any number of threads.
+
+mod activation;
+pub mod kernel;
+
+pub use activation::{Activation, fast_tanh};
 
 use crate::params::{Dense, MlpParams};
+use kernel::{Operand, multiply, product};
 use nalgebra::{DMatrix, DVector};
-
-/// Activation of a layer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Activation {
-    /// tanh.
-    Tanh,
-    /// max(0, x).
-    Relu,
-    /// Identity (value-function outputs).
-    Linear,
-}
-
-/// tanh by the odd rational minimax approximation x P(x^2) / Q(x^2) (degrees 13 / 6) that
-/// Eigen uses for float tanh (`generic_fast_tanh_float`), clamped where tanh rounds to +/-1 in
-/// f32. Branch-free, so loops over it vectorise; the libm call it replaces took most of a
-/// forward pass. Largest error against f64 tanh: 4e-7 (a test measures it).
-pub fn fast_tanh(x: f32) -> f32 {
-    const CLAMP: f32 = 7.905_311;
-    const ALPHA: [f32; 7] = [
-        4.893_524_6e-3,
-        6.372_619_3e-4,
-        1.485_722_4e-5,
-        5.122_297e-8,
-        -8.604_672e-11,
-        2.000_188e-13,
-        -2.760_768_5e-16,
-    ];
-    const BETA: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347e-4, 1.198_258_4e-6];
-    let x = x.clamp(-CLAMP, CLAMP);
-    let x2 = x * x;
-    let mut p = ALPHA[6];
-    for &a in ALPHA[..6].iter().rev() {
-        p = p * x2 + a;
-    }
-    let mut q = BETA[3];
-    for &b in BETA[..3].iter().rev() {
-        q = q * x2 + b;
-    }
-    x * p / q
-}
-
-impl Activation {
-    /// Applies the activation to every value, in place.
-    fn apply_in_place(self, values: &mut [f32]) {
-        match self {
-            Activation::Tanh => values.iter_mut().for_each(|v| *v = fast_tanh(*v)),
-            Activation::Relu => values.iter_mut().for_each(|v| *v = v.max(0.0)),
-            Activation::Linear => {}
-        }
-    }
-
-    /// Multiplies `grad` in place by the derivative, from the pre-activations `z` and the
-    /// activations `a` (the match is outside the loops, so they vectorise).
-    fn chain_in_place(self, grad: &mut [f32], z: &[f32], a: &[f32]) {
-        match self {
-            Activation::Tanh => grad.iter_mut().zip(a).for_each(|(g, a)| *g *= 1.0 - a * a),
-            Activation::Relu => grad.iter_mut().zip(z).for_each(|(g, &z)| {
-                if z <= 0.0 {
-                    *g = 0.0;
-                }
-            }),
-            Activation::Linear => {}
-        }
-    }
-}
+use rayon::prelude::*;
 
 /// A dense network.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,13 +30,13 @@ pub struct Mlp {
     pub output: Activation,
 }
 
-/// What the backward pass needs from the forward pass.
+/// What the backward and forward-mode passes need from the forward pass.
 #[derive(Clone, Debug)]
 pub struct Forward {
-    /// The input and every layer's activation (after dropout), `width x batch`.
+    /// The input and every layer's activation (after dropout), `width x batch`. The
+    /// derivatives of the activations are read from these ([`Activation`]), so no
+    /// pre-activation is kept.
     pub activations: Vec<DMatrix<f32>>,
-    /// Every layer's pre-activation.
-    pub pre_activations: Vec<DMatrix<f32>>,
     /// For a layer with dropout: the scaled mask (0 or 1/keep) and the activation before it.
     pub dropout: Vec<Option<(DMatrix<f32>, DMatrix<f32>)>>,
 }
@@ -112,6 +55,23 @@ pub struct Gradients {
     pub weights: Vec<DMatrix<f32>>,
     /// Per layer.
     pub biases: Vec<DVector<f32>>,
+}
+
+/// `n` copies of `bias` side by side: the start of a layer's `W X + b 1^T`.
+fn broadcast(bias: &DVector<f32>, n: usize) -> DMatrix<f32> {
+    let mut data = Vec::with_capacity(bias.len() * n);
+    for _ in 0..n {
+        data.extend_from_slice(bias.as_slice());
+    }
+    DMatrix::from_vec(bias.len(), n, data)
+}
+
+/// `sums += the row sums of m` (over slices, so the loop vectorises).
+fn add_row_sums(sums: &mut DVector<f32>, m: &DMatrix<f32>) {
+    let sums = sums.as_mut_slice();
+    for column in m.as_slice().chunks_exact(m.nrows().max(1)) {
+        sums.iter_mut().zip(column).for_each(|(s, v)| *s += v);
+    }
 }
 
 impl Mlp {
@@ -147,6 +107,11 @@ impl Mlp {
             + self.biases.iter().map(|b| b.len()).sum::<usize>()
     }
 
+    /// The activation of layer `l`.
+    fn activation(&self, l: usize) -> Activation {
+        if l + 1 == self.weights.len() { self.output } else { self.hidden }
+    }
+
     /// The forward pass of a batch (`inputs x batch`).
     pub fn forward(&self, input: &DMatrix<f32>) -> Forward {
         self.forward_with_dropout(input, None)
@@ -160,18 +125,15 @@ impl Mlp {
         input: &DMatrix<f32>,
         dropout: Option<(usize, &DMatrix<f32>)>,
     ) -> Forward {
-        let mut activations = vec![input.clone()];
-        let mut pre_activations = Vec::with_capacity(self.weights.len());
+        let mut activations = Vec::with_capacity(self.weights.len() + 1);
+        activations.push(input.clone());
         let mut masks = vec![None; self.weights.len()];
         let last = self.weights.len() - 1;
         for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
-            let mut z = w * activations.last().expect("the input is there");
-            for mut column in z.column_iter_mut() {
-                column += b;
-            }
-            let act = if l == last { self.output } else { self.hidden };
-            let mut a = z.clone();
-            act.apply_in_place(a.as_mut_slice());
+            let previous = activations.last().expect("the input is there");
+            let mut a = broadcast(b, previous.ncols());
+            product(a.as_mut_slice(), Operand::of(w), Operand::of(previous), true);
+            self.activation(l).apply_in_place(a.as_mut_slice());
             if let Some((layer, mask)) = dropout
                 && layer == l
                 && l != last
@@ -181,36 +143,34 @@ impl Mlp {
                 a = kept;
             }
             activations.push(a);
-            pre_activations.push(z);
         }
-        Forward { activations, pre_activations, dropout: masks }
+        Forward { activations, dropout: masks }
     }
 
-    /// Gradients of a loss whose gradient with respect to the output is `output_gradient`
-    /// (`outputs x batch`), by backpropagation.
-    pub fn backward(&self, forward: &Forward, output_gradient: &DMatrix<f32>) -> Gradients {
-        let layers = self.weights.len();
-        let mut weights = vec![DMatrix::zeros(0, 0); layers];
-        let mut biases = vec![DVector::zeros(0); layers];
-        let mut grad = output_gradient.clone();
-        for l in (0..layers).rev() {
-            let act = if l == layers - 1 { self.output } else { self.hidden };
-            let z = &forward.pre_activations[l];
+    /// Adds to `gradients` the gradients of a loss whose gradient with respect to the output
+    /// is `output_gradient` (`outputs x batch`), by backpropagation.
+    pub fn backward_into(&self, forward: &Forward, output_gradient: DMatrix<f32>, gradients: &mut Gradients) {
+        let mut grad = output_gradient;
+        for l in (0..self.weights.len()).rev() {
             // Through dropout: the gradient reaches only kept units, scaled like them, and the
             // derivative needs the activation before the mask.
-            let upstream = std::mem::replace(&mut grad, DMatrix::zeros(0, 0));
             let (a, mut dz) = match &forward.dropout[l] {
-                Some((mask, unmasked)) => (unmasked, upstream.component_mul(mask)),
-                None => (&forward.activations[l + 1], upstream),
+                Some((mask, unmasked)) => (unmasked, grad.component_mul(mask)),
+                None => (&forward.activations[l + 1], grad),
             };
-            act.chain_in_place(dz.as_mut_slice(), z.as_slice(), a.as_slice());
-            weights[l] = &dz * forward.activations[l].transpose();
-            biases[l] = dz.column_sum();
-            if l > 0 {
-                grad = self.weights[l].transpose() * &dz;
-            }
+            self.activation(l).chain_in_place(dz.as_mut_slice(), a.as_slice());
+            let input = Operand::of(&forward.activations[l]).t();
+            product(gradients.weights[l].as_mut_slice(), Operand::of(&dz), input, true);
+            add_row_sums(&mut gradients.biases[l], &dz);
+            grad = if l > 0 { multiply(Operand::of(&self.weights[l]).t(), Operand::of(&dz)) } else { dz };
         }
-        Gradients { weights, biases }
+    }
+
+    /// Gradients of a loss whose gradient with respect to the output is `output_gradient`.
+    pub fn backward(&self, forward: &Forward, output_gradient: &DMatrix<f32>) -> Gradients {
+        let mut gradients = Gradients::zeros(self);
+        self.backward_into(forward, output_gradient.clone(), &mut gradients);
+        gradients
     }
 }
 
@@ -264,16 +224,27 @@ fn unflatten(weights: &mut [DMatrix<f32>], biases: &mut [DVector<f32>], flat: &[
     }
 }
 
-/// An inverted-dropout mask: each entry is 1/keep with probability `keep` (by `uniform`, one
-/// number in [0, 1) per entry, column by column) and 0 otherwise.
-pub fn dropout_mask(rows: usize, cols: usize, keep: f32, uniform: &mut dyn FnMut() -> f32) -> DMatrix<f32> {
-    DMatrix::from_fn(rows, cols, |_, _| if uniform() < keep { 1.0 / keep } else { 0.0 })
+/// An inverted-dropout mask: each entry is 1/keep with probability `keep` and 0 otherwise,
+/// one 32-bit draw of `rng` per entry (kept when below keep x 2^32), column by column.
+pub fn dropout_mask(rows: usize, cols: usize, keep: f32, rng: &mut impl rand::Rng) -> DMatrix<f32> {
+    // keep in [0, 1] maps to [0, 2^32]; u64 so that keep = 1 keeps every draw.
+    let threshold = (f64::from(keep.clamp(0.0, 1.0)) * 4_294_967_296.0) as u64;
+    let scale = 1.0 / keep;
+    let data =
+        (0..rows * cols).map(|_| if u64::from(rng.next_u32()) < threshold { scale } else { 0.0 }).collect();
+    DMatrix::from_vec(rows, cols, data)
 }
 
 /// Columns per chunk of the parallel passes. Fixed, so that the chunks, and the order in
 /// which their gradients are summed, do not depend on the thread count: results are
 /// reproducible on any machine with the same inputs.
 pub const CHUNK: usize = 512;
+
+/// Chunks whose gradients one task sums in place (in chunk order) before the tasks' sums are
+/// added in order. Fixed, like [`CHUNK`]; 4 keeps a 76,000-state batch at 38 tasks, enough to
+/// balance two or more threads, with 38 partial gradients (56 MB for the paper's network)
+/// instead of one per chunk.
+pub const GROUP: usize = 4;
 
 impl Mlp {
     /// All parameters as one vector: every weight matrix in nalgebra's column-major order,
@@ -291,45 +262,62 @@ impl Mlp {
     /// (forward-mode differentiation, Pearlmutter's R-operator), `outputs x batch`. With
     /// [`Mlp::backward`] it gives exact Gauss-Newton / Fisher-vector products, J^T M J v.
     pub fn jvp(&self, forward: &Forward, direction: &Gradients) -> DMatrix<f32> {
-        let last = self.weights.len() - 1;
         let mut tangent: Option<DMatrix<f32>> = None;
         for l in 0..self.weights.len() {
-            let mut dz = &direction.weights[l] * &forward.activations[l];
+            let input = &forward.activations[l];
+            let mut dz = broadcast(&direction.biases[l], input.ncols());
+            product(dz.as_mut_slice(), Operand::of(&direction.weights[l]), Operand::of(input), true);
             if let Some(t) = &tangent {
-                dz += &self.weights[l] * t;
+                product(dz.as_mut_slice(), Operand::of(&self.weights[l]), Operand::of(t), true);
             }
-            for mut column in dz.column_iter_mut() {
-                column += &direction.biases[l];
-            }
-            let act = if l == last { self.output } else { self.hidden };
-            let (z, a) = (&forward.pre_activations[l], &forward.activations[l + 1]);
-            act.chain_in_place(dz.as_mut_slice(), z.as_slice(), a.as_slice());
+            self.activation(l).chain_in_place(dz.as_mut_slice(), forward.activations[l + 1].as_slice());
             tangent = Some(dz);
         }
         tangent.unwrap_or_else(|| DMatrix::zeros(0, 0))
     }
 
+    /// Columns `start..start + len` of `input`, copied.
+    fn chunk_of(input: &DMatrix<f32>, c: usize) -> DMatrix<f32> {
+        let (rows, start) = (input.nrows(), c * CHUNK);
+        let len = CHUNK.min(input.ncols() - start);
+        DMatrix::from_column_slice(rows, len, &input.as_slice()[start * rows..(start + len) * rows])
+    }
+
     /// [`Mlp::forward`] over fixed column chunks of `input` ([`CHUNK`]), in parallel.
     pub fn forward_chunks(&self, input: &DMatrix<f32>) -> Vec<Forward> {
-        use rayon::prelude::*;
-        let n = input.ncols();
-        (0..n.div_ceil(CHUNK))
+        (0..input.ncols().div_ceil(CHUNK))
             .into_par_iter()
-            .map(|c| {
-                let start = c * CHUNK;
-                self.forward(&input.columns(start, CHUNK.min(n - start)).into_owned())
-            })
+            .map(|c| self.forward(&Self::chunk_of(input, c)))
             .collect()
     }
 
-    /// The sum over chunks of [`Mlp::backward`], summed in chunk order. The output gradient
-    /// of a chunk is `output_gradient(first, forward)`, `first` being the batch column where
-    /// the chunk starts.
-    pub fn backward_chunks<F>(&self, forwards: &[Forward], output_gradient: F) -> Gradients
+    /// The outputs of [`Mlp::forward_chunks`] without keeping the passes (each chunk's
+    /// activations are dropped as soon as its outputs are copied): for line searches and
+    /// predictions, where no backward pass follows.
+    pub fn predict_chunks(&self, input: &DMatrix<f32>) -> DMatrix<f32> {
+        let rows = self.weights.last().map_or(0, |w| w.nrows());
+        let mut out = DMatrix::zeros(rows, input.ncols());
+        if rows > 0 {
+            out.as_mut_slice().par_chunks_mut(rows * CHUNK).enumerate().for_each(|(c, out)| {
+                out.copy_from_slice(self.forward(&Self::chunk_of(input, c)).output().as_slice());
+            });
+        }
+        out
+    }
+
+    /// For each of `losses` losses, the sum over chunks of [`Mlp::backward`]. The output
+    /// gradients of a chunk (one per loss) are `output_gradients(first, forward)`, `first`
+    /// being the batch column where the chunk starts. The losses share each chunk's pass while
+    /// it is in cache. A loss's sum does not depend on the other losses computed with it.
+    pub fn backward_chunks<F>(
+        &self,
+        forwards: &[Forward],
+        losses: usize,
+        output_gradients: F,
+    ) -> Vec<Gradients>
     where
-        F: Fn(usize, &Forward) -> DMatrix<f32> + Sync,
+        F: Fn(usize, &Forward) -> Vec<DMatrix<f32>> + Sync,
     {
-        use rayon::prelude::*;
         let mut first = 0;
         let firsts: Vec<usize> = forwards
             .iter()
@@ -338,16 +326,77 @@ impl Mlp {
                 first - f.output().ncols()
             })
             .collect();
-        let parts: Vec<Gradients> = forwards
-            .par_iter()
-            .zip(&firsts)
-            .map(|(f, &first)| self.backward(f, &output_gradient(first, f)))
-            .collect();
-        let mut total = Gradients::zeros(self);
-        for part in &parts {
-            total.add_assign(part);
+        self.sum_over_chunks(forwards.len(), losses, |c, sums| {
+            self.backward_all(&forwards[c], output_gradients(firsts[c], &forwards[c]), sums);
+        })
+        .0
+    }
+
+    /// [`Mlp::backward_chunks`] on the chunks of `input`, each chunk's forward pass made just
+    /// before its backward pass and dropped after it, so the batch's activations are never
+    /// all in memory. `output_gradients(first, output)` sees the chunk's output. Returns the
+    /// outputs (`outputs x batch`) and one gradient per loss.
+    pub fn gradient_chunks<F>(
+        &self,
+        input: &DMatrix<f32>,
+        losses: usize,
+        output_gradients: F,
+    ) -> (DMatrix<f32>, Vec<Gradients>)
+    where
+        F: Fn(usize, &DMatrix<f32>) -> Vec<DMatrix<f32>> + Sync,
+    {
+        let (sums, outputs) = self.sum_over_chunks(input.ncols().div_ceil(CHUNK), losses, |c, sums| {
+            let forward = self.forward(&Self::chunk_of(input, c));
+            self.backward_all(&forward, output_gradients(c * CHUNK, forward.output()), sums);
+            forward.activations.last().cloned().unwrap_or_else(|| DMatrix::zeros(0, 0))
+        });
+        let rows = self.weights.last().map_or(0, |w| w.nrows());
+        let mut out = DMatrix::zeros(rows, input.ncols());
+        for (c, o) in outputs.iter().enumerate() {
+            out.columns_mut(c * CHUNK, o.ncols()).copy_from(o);
         }
-        total
+        (out, sums)
+    }
+
+    /// Backpropagates one output gradient per loss into that loss's sum.
+    fn backward_all(&self, forward: &Forward, gradients: Vec<DMatrix<f32>>, sums: &mut [Gradients]) {
+        assert_eq!(gradients.len(), sums.len(), "one output gradient per loss");
+        for (sum, gradient) in sums.iter_mut().zip(gradients) {
+            self.backward_into(forward, gradient, sum);
+        }
+    }
+
+    /// Runs `per_chunk(c, sums)` for chunks 0..chunks in parallel, `sums` being one gradient
+    /// per loss that the chunk adds to. Chunks are summed in fixed groups of [`GROUP`], in
+    /// chunk order, and the groups' sums are added in order: the same result on any number of
+    /// threads. Returns the sums and what each chunk returned, in chunk order.
+    fn sum_over_chunks<T: Send>(
+        &self,
+        chunks: usize,
+        losses: usize,
+        per_chunk: impl Fn(usize, &mut [Gradients]) -> T + Sync,
+    ) -> (Vec<Gradients>, Vec<T>) {
+        let zeros = || vec![Gradients::zeros(self); losses];
+        let parts: Vec<(Vec<Gradients>, Vec<T>)> = (0..chunks.div_ceil(GROUP))
+            .into_par_iter()
+            .map(|group| {
+                let mut sums = zeros();
+                let results = (group * GROUP..chunks.min((group + 1) * GROUP))
+                    .map(|c| per_chunk(c, &mut sums))
+                    .collect();
+                (sums, results)
+            })
+            .collect();
+        let mut total: Option<Vec<Gradients>> = None;
+        let mut results = Vec::with_capacity(chunks);
+        for (sums, part) in parts {
+            match total.as_mut() {
+                None => total = Some(sums),
+                Some(total) => total.iter_mut().zip(&sums).for_each(|(t, s)| t.add_assign(s)),
+            }
+            results.extend(part);
+        }
+        (total.unwrap_or_else(zeros), results)
     }
 
     /// The outputs of chunked forward passes, as one `outputs x batch` matrix.
@@ -417,15 +466,14 @@ mod tests {
         let net = Mlp::from_params(&MlpParams::he_init(&[4, 6, 3, 2], 2), Activation::Tanh, Activation::Tanh);
         let x = batch(4, 5);
         let c = DMatrix::from_fn(2, 5, |i, j| 1.0 - (i * j) as f32 * 0.2);
-        // A fixed pseudo-random stream of uniforms, replayed identically for every pass.
-        let stream = |k: &mut usize| {
-            *k += 1;
-            ((*k as f32 * 0.618_034) % 1.0 + 1.0) % 1.0
-        };
+        // The same mask for every pass: a generator restarted from the same seed.
         let run = |net: &Mlp| {
-            let mut k = 0;
-            let mut next = || stream(&mut k);
-            let mask = dropout_mask(6, x.ncols(), 0.7, &mut next);
+            let mask = dropout_mask(
+                6,
+                x.ncols(),
+                0.7,
+                &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5),
+            );
             net.forward_with_dropout(&x, Some((0, &mask)))
         };
         let forward = run(&net);
@@ -444,6 +492,18 @@ mod tests {
             let numeric = (l(&plus) - l(&minus)) / (2.0 * f64::from(eps));
             assert!((numeric - f64::from(g.weights[0][k])).abs() <= 2e-3 * (1.0 + numeric.abs()), "W0[{k}]");
         }
+    }
+
+    #[test]
+    fn dropout_masks_keep_the_asked_share_at_the_right_scale() {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        let mask = dropout_mask(1000, 200, 0.9, &mut rng);
+        let kept = mask.iter().filter(|&&m| m != 0.0).count() as f64 / mask.len() as f64;
+        // 200,000 Bernoulli(0.9) draws: the standard deviation of the share is 0.00067.
+        assert!((kept - 0.9).abs() < 0.003, "{kept}");
+        assert!(mask.iter().all(|&m| m == 0.0 || m == 1.0 / 0.9));
+        assert!(dropout_mask(10, 10, 1.0, &mut rng).iter().all(|&m| m == 1.0));
+        assert!(dropout_mask(10, 10, 0.0, &mut rng).iter().all(|&m| m == 0.0));
     }
 
     #[test]
@@ -511,18 +571,26 @@ mod tests {
         let mut copy = net.clone();
         copy.set_flat(&net.flat());
         assert_eq!(copy, net);
-        let x = batch(6, 2 * CHUNK + 37);
+        // More than one group of chunks, the last chunk partial.
+        let x = batch(6, (GROUP + 1) * CHUNK + 37);
         let c = DMatrix::from_fn(2, x.ncols(), |i, j| ((i + j) % 3) as f32 - 1.0);
         let whole = net.forward(&x);
         let chunks = net.forward_chunks(&x);
-        assert_eq!(chunks.len(), 3);
-        assert_eq!(&Mlp::outputs(&chunks), whole.output());
+        assert_eq!(chunks.len(), GROUP + 2);
+        let outputs = Mlp::outputs(&chunks);
+        assert_eq!(outputs, net.predict_chunks(&x), "the same chunks give the same bits");
+        for (a, b) in outputs.iter().zip(whole.output().iter()) {
+            assert!((a - b).abs() <= 1e-6, "{a} vs {b}");
+        }
         let g = net.backward(&whole, &c).to_flat();
-        let gc = net
-            .backward_chunks(&chunks, |first, f| c.columns(first, f.output().ncols()).into_owned())
-            .to_flat();
-        for (a, b) in g.iter().zip(&gc) {
-            assert!((a - b).abs() <= 1e-4 * (1.0 + a.abs()));
+        let sums = net.backward_chunks(&chunks, 2, |first, f| {
+            let part = c.columns(first, f.output().ncols()).into_owned();
+            vec![part.clone(), part * 2.0]
+        });
+        let (gc, doubled) = (&sums[0], &sums[1]);
+        for ((a, b), d) in g.iter().zip(&gc.to_flat()).zip(&doubled.to_flat()) {
+            assert!((a - b).abs() <= 1e-4 * (1.0 + a.abs()), "{a} vs {b}");
+            assert!((2.0 * b - d).abs() <= 1e-4 * (1.0 + d.abs()), "{b} vs {d}");
         }
     }
 }

@@ -151,7 +151,7 @@ pub fn train_bc(
             let mut mask_rng = ChaCha8Rng::seed_from_u64(mask_seed);
             mask_rng.set_stream(stream);
             let mask = dropout_mask(units, x.ncols(), config.keep_probability, &mut mask_rng);
-            let forward = net.forward_with_dropout(&x, Some((0, &mask)));
+            let forward = net.forward_with_dropout(&x, Some((0, mask)));
             let (loss, grad) = l1(forward.output(), &y, &actions, values);
             (loss, net.backward(&forward, &grad))
         };

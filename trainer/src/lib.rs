@@ -4,8 +4,8 @@
 //!   free of learning code so that the SIL harness can reuse it;
 //! - [`maps`]: map_server files, built-in maps, procedural families, rendering;
 //! - [`expert`], [`demos`]: the move_base-style expert planner and its recorded demonstrations;
-//! - [`nn`], [`optim`], [`il`]: batched forward, backward and forward-mode passes on nalgebra,
-//!   Adam, behaviour cloning;
+//! - [`nn`], [`optim`], [`il`]: batched forward, backward and forward-mode passes on nalgebra
+//!   matrices with the `gemm` crate's kernels, Adam, behaviour cloning;
 //! - [`rl`]: CPO and TRPO, checkpoints, resumable runs; [`zoo`]: the paper's Table II recipes;
 //! - [`eval`]: policies on fixed pairs, against the expert;
 //! - [`params`], [`export`]: host-side network parameters and their export to weights files

@@ -68,7 +68,7 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = RlConfig::default().fisher_subsample)]
         fisher_subsample: usize,
         /// Behaviour-cloning steps to time.
-        #[arg(long, default_value_t = 200)]
+        #[arg(long, default_value_t = 1000)]
         bc_steps: usize,
         /// Print JSON: {"seconds_per_iteration": .., "parts": {..}, "bc_step_ms": ..,
         /// "gemm_gmacs": .., "reference_gemm_gmacs": .., "sim_steps_per_sec_per_core": .., ..}.

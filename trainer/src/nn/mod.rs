@@ -123,7 +123,7 @@ impl Mlp {
     pub fn forward_with_dropout(
         &self,
         input: &DMatrix<f32>,
-        dropout: Option<(usize, &DMatrix<f32>)>,
+        mut dropout: Option<(usize, DMatrix<f32>)>,
     ) -> Forward {
         let mut activations = Vec::with_capacity(self.weights.len() + 1);
         activations.push(input.clone());
@@ -134,12 +134,9 @@ impl Mlp {
             let mut a = broadcast(b, previous.ncols());
             product(a.as_mut_slice(), Operand::of(w), Operand::of(previous), true);
             self.activation(l).apply_in_place(a.as_mut_slice());
-            if let Some((layer, mask)) = dropout
-                && layer == l
-                && l != last
-            {
-                let kept = a.component_mul(mask);
-                masks[l] = Some((mask.clone(), a));
+            if let Some((_, mask)) = dropout.take_if(|(layer, _)| *layer == l && l != last) {
+                let kept = a.component_mul(&mask);
+                masks[l] = Some((mask, a));
                 a = kept;
             }
             activations.push(a);
@@ -225,13 +222,22 @@ fn unflatten(weights: &mut [DMatrix<f32>], biases: &mut [DVector<f32>], flat: &[
 }
 
 /// An inverted-dropout mask: each entry is 1/keep with probability `keep` and 0 otherwise,
-/// one 32-bit draw of `rng` per entry (kept when below keep x 2^32), column by column.
+/// one 32-bit draw of `rng` per entry (its next four bytes, little-endian, as `next_u32`
+/// reads them; kept when below keep x 2^32), column by column.
 pub fn dropout_mask(rows: usize, cols: usize, keep: f32, rng: &mut impl rand::Rng) -> DMatrix<f32> {
     // keep in [0, 1] maps to [0, 2^32]; u64 so that keep = 1 keeps every draw.
     let threshold = (f64::from(keep.clamp(0.0, 1.0)) * 4_294_967_296.0) as u64;
     let scale = 1.0 / keep;
-    let data =
-        (0..rows * cols).map(|_| if u64::from(rng.next_u32()) < threshold { scale } else { 0.0 }).collect();
+    // The draws in one block fill, then one branch-free pass over them.
+    let mut bytes = vec![0u8; 4 * rows * cols];
+    rng.fill_bytes(&mut bytes);
+    let data = bytes
+        .chunks_exact(4)
+        .map(|b| {
+            let draw = u64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+            if draw < threshold { scale } else { 0.0 }
+        })
+        .collect();
     DMatrix::from_vec(rows, cols, data)
 }
 
@@ -474,7 +480,7 @@ mod tests {
                 0.7,
                 &mut <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5),
             );
-            net.forward_with_dropout(&x, Some((0, &mask)))
+            net.forward_with_dropout(&x, Some((0, mask)))
         };
         let forward = run(&net);
         let (mask, _) = forward.dropout[0].as_ref().unwrap();
@@ -503,6 +509,14 @@ mod tests {
         assert!((kept - 0.9).abs() < 0.003, "{kept}");
         assert!(mask.iter().all(|&m| m == 0.0 || m == 1.0 / 0.9));
         assert!(dropout_mask(10, 10, 1.0, &mut rng).iter().all(|&m| m == 1.0));
+        // Entry k is the k-th next_u32 of the same stream against keep x 2^32.
+        let seeded = || <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
+        let mut reference = seeded();
+        let mask = dropout_mask(7, 9, 0.3, &mut seeded());
+        for &m in mask.iter() {
+            let kept = f64::from(rand::Rng::next_u32(&mut reference)) < 0.3f64 * 4_294_967_296.0;
+            assert_eq!(m, if kept { 1.0 / 0.3 } else { 0.0 });
+        }
         assert!(dropout_mask(10, 10, 0.0, &mut rng).iter().all(|&m| m == 0.0));
     }
 

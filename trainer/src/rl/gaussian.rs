@@ -238,6 +238,9 @@ mod tests {
         for trial in 0..3 {
             let v: Vec<f64> = (0..n).map(|k| (((k + 7 * trial) * 13 % 11) as f64 / 11.0) - 0.45).collect();
             let fv = pi.fisher_vector_products(&forwards, &[&v], 0.0).remove(0);
+            // Alongside another vector, the product is the same to the bit.
+            let other: Vec<f64> = v.iter().rev().map(|x| 2.0 * x).collect();
+            assert_eq!(pi.fisher_vector_products(&forwards, &[&other, &v], 0.0)[1], fv);
             for i in 0..n {
                 let reference: f64 = (0..n).map(|j| hessian[i][j] * v[j]).sum();
                 assert!(

@@ -432,7 +432,8 @@ mod tests {
         let config = RlConfig {
             maps: vec!["simple".into()],
             steps_per_iteration: 3000,
-            environments: 5,
+            // Three groups of environments in the rollout, the last one partial.
+            environments: 40,
             hidden: vec![40, 20],
             fisher_subsample: 3,
             ..RlConfig::default()

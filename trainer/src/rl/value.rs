@@ -157,6 +157,35 @@ mod tests {
     }
 
     #[test]
+    fn the_regression_pass_gives_the_predictions_and_the_finite_difference_gradient() {
+        let net =
+            Mlp::from_params(&MlpParams::he_init(&[3, 5, 4, 1], 8), Activation::Tanh, Activation::Linear);
+        let x = DMatrix::from_fn(3, 11, |i, j| ((i * 5 + j * 3) as f32 * 0.37).sin());
+        let y: Vec<f64> = (0..11).map(|j| (j as f64 * 0.3).cos()).collect();
+        let pass = Regression::at(&net, &x, &y);
+        let reference: Vec<f64> = net.forward(&x).output().iter().map(|&v| f64::from(v)).collect();
+        assert_eq!(pass.predictions, reference);
+        let mse_at = |theta: &[f64]| {
+            let mut n = net.clone();
+            n.set_flat(theta);
+            let p: Vec<f64> = n.forward(&x).output().iter().map(|&v| f64::from(v)).collect();
+            mse(&p, &y)
+        };
+        let theta = net.flat();
+        for i in 0..theta.len() {
+            let (mut plus, mut minus) = (theta.clone(), theta.clone());
+            plus[i] += 1e-3;
+            minus[i] -= 1e-3;
+            let numeric = (mse_at(&plus) - mse_at(&minus)) / 2e-3;
+            let analytic = pass.gradient[i];
+            assert!(
+                (numeric - analytic).abs() <= 2e-3 * (1.0 + numeric.abs()),
+                "{i}: {numeric} vs {analytic}"
+            );
+        }
+    }
+
+    #[test]
     fn repeated_steps_fit_a_smooth_function_within_the_kl_limit() {
         let mut net =
             Mlp::from_params(&MlpParams::he_init(&[2, 16, 16, 1], 3), Activation::Tanh, Activation::Linear);

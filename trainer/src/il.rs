@@ -155,10 +155,9 @@ pub fn train_bc(
             let (loss, grad) = l1(forward.output(), &y, &actions, values);
             (loss, net.backward(&forward, &grad))
         };
-        let ((loss_a, mut gradients), (loss_b, rest)) = rayon::join(|| pass(first, 0), || pass(second, 1));
-        gradients.add_assign(&rest);
+        let ((loss_a, gradients), (loss_b, rest)) = rayon::join(|| pass(first, 0), || pass(second, 1));
         let loss = (loss_a + loss_b) / values as f64;
-        adam.step(net, &gradients);
+        adam.step(net, &[&gradients, &rest]);
         if step % config.log_every.max(1) == 0 || step == config.steps {
             let (sum, _) = l1(&net.predict_chunks(&vx), &vy, &actions, vy.len());
             let validation_l1 = sum / vy.len().max(1) as f64;

@@ -37,44 +37,65 @@ impl Adam {
         Adam { config, m: Gradients::zeros(net), v: Gradients::zeros(net), steps: 0 }
     }
 
-    /// One descent step along `gradients`.
-    pub fn step(&mut self, net: &mut Mlp, gradients: &Gradients) {
+    /// One descent step along the sum of `parts` (e.g. the gradients of a batch's two
+    /// halves), added in order inside the update.
+    pub fn step(&mut self, net: &mut Mlp, parts: &[&Gradients]) {
+        use rayon::prelude::*;
+        /// Parameters per task.
+        const CHUNK: usize = 16_384;
         let c = self.config;
         self.steps += 1;
         let correction1 = 1.0 - c.beta1.powi(self.steps);
         let correction2 = 1.0 - c.beta2.powi(self.steps);
-        // Parameters are independent: chunks of 16k update in parallel, the same result for
-        // any thread count.
-        let update = |p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32]| {
-            use rayon::prelude::*;
-            const CHUNK: usize = 16_384;
-            p.par_chunks_mut(CHUNK)
-                .zip(g.par_chunks(CHUNK))
-                .zip(m.par_chunks_mut(CHUNK).zip(v.par_chunks_mut(CHUNK)))
-                .for_each(|((p, g), (m, v))| {
-                    for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-                        *m = c.beta1 * *m + (1.0 - c.beta1) * g;
-                        *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
-                        *p -= c.learning_rate * (*m / correction1) / ((*v / correction2).sqrt() + c.epsilon);
+        // Every tensor's parameters in chunks, all in one parallel pass: parameters are
+        // independent, so the result is the same for any thread count.
+        let mut tasks = Vec::new();
+        let tensors = net
+            .weights
+            .iter_mut()
+            .map(|w| w.as_mut_slice())
+            .chain(net.biases.iter_mut().map(|b| b.as_mut_slice()));
+        let m = self
+            .m
+            .weights
+            .iter_mut()
+            .map(|w| w.as_mut_slice())
+            .chain(self.m.biases.iter_mut().map(|b| b.as_mut_slice()));
+        let v = self
+            .v
+            .weights
+            .iter_mut()
+            .map(|w| w.as_mut_slice())
+            .chain(self.v.biases.iter_mut().map(|b| b.as_mut_slice()));
+        for (t, (p, (m, v))) in tensors.zip(m.zip(v)).enumerate() {
+            let grads: Vec<&[f32]> = parts
+                .iter()
+                .map(|g| {
+                    if t < g.weights.len() {
+                        g.weights[t].as_slice()
+                    } else {
+                        g.biases[t - g.weights.len()].as_slice()
                     }
-                });
-        };
-        for (l, w) in net.weights.iter_mut().enumerate() {
-            update(
-                w.as_mut_slice(),
-                gradients.weights[l].as_slice(),
-                self.m.weights[l].as_mut_slice(),
-                self.v.weights[l].as_mut_slice(),
-            );
+                })
+                .collect();
+            for (k, (p, (m, v))) in
+                p.chunks_mut(CHUNK).zip(m.chunks_mut(CHUNK).zip(v.chunks_mut(CHUNK))).enumerate()
+            {
+                let range = k * CHUNK..k * CHUNK + p.len();
+                tasks.push((p, m, v, grads.iter().map(|g| &g[range.clone()]).collect::<Vec<_>>()));
+            }
         }
-        for (l, b) in net.biases.iter_mut().enumerate() {
-            update(
-                b.as_mut_slice(),
-                gradients.biases[l].as_slice(),
-                self.m.biases[l].as_mut_slice(),
-                self.v.biases[l].as_mut_slice(),
-            );
-        }
+        tasks.into_par_iter().for_each(|(p, m, v, grads)| {
+            let mut g = grads.first().map_or_else(|| vec![0.0; p.len()], |first| first.to_vec());
+            for part in grads.iter().skip(1) {
+                g.iter_mut().zip(part.iter()).for_each(|(g, x)| *g += x);
+            }
+            for (((p, &g), m), v) in p.iter_mut().zip(&g).zip(m.iter_mut()).zip(v.iter_mut()) {
+                *m = c.beta1 * *m + (1.0 - c.beta1) * g;
+                *v = c.beta2 * *v + (1.0 - c.beta2) * g * g;
+                *p -= c.learning_rate * (*m / correction1) / ((*v / correction2).sqrt() + c.epsilon);
+            }
+        });
     }
 }
 
@@ -95,11 +116,33 @@ mod tests {
             weights: vec![DMatrix::from_row_slice(2, 3, &[1.0, -2.0, 0.5, -0.1, 3.0, 0.0])],
             biases: vec![DVector::from_column_slice(&[-1.0, 4.0])],
         };
-        adam.step(&mut net, &g);
+        adam.step(&mut net, &[&g]);
         for (k, &gk) in g.weights[0].iter().enumerate() {
             let expected = if gk == 0.0 { 0.0 } else { -0.01 * gk.signum() };
             assert!((net.weights[0][k] - before.weights[0][k] - expected).abs() < 1e-6, "{k}");
         }
         assert!((net.biases[0][1] - before.biases[0][1] + 0.01).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_step_on_parts_is_the_step_on_their_sum() {
+        let start =
+            Mlp::from_params(&MlpParams::he_init(&[40, 500, 2], 2), Activation::Tanh, Activation::Linear);
+        let flat = |k: usize| -> Vec<f64> {
+            (0..start.parameter_count()).map(|i| ((i * k) % 7) as f64 - 3.0).collect()
+        };
+        let (a, b) = (Gradients::from_flat(&start, &flat(3)), Gradients::from_flat(&start, &flat(5)));
+        let mut sum = a.clone();
+        sum.add_assign(&b);
+        let (mut parts_net, mut sum_net) = (start.clone(), start.clone());
+        let (mut parts_adam, mut sum_adam) =
+            (Adam::new(&start, AdamConfig::default()), Adam::new(&start, AdamConfig::default()));
+        for _ in 0..3 {
+            parts_adam.step(&mut parts_net, &[&a, &b]);
+            sum_adam.step(&mut sum_net, &[&sum]);
+        }
+        // Small integers: the two sums are exact, so the steps agree bit for bit.
+        assert_eq!(parts_net, sum_net);
+        assert_ne!(parts_net, start);
     }
 }

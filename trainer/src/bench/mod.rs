@@ -106,12 +106,15 @@ pub fn env_steps_per_sec(
 /// reference SGEMMs, and the simulator as learning uses it.
 #[derive(Clone, Debug, Serialize)]
 pub struct LearnBench {
-    /// Wall time of the iteration scaled to 60,000 environment steps (the seed's batch; from
-    /// He initialisation every episode runs to its timeout, so the batch is larger).
+    /// Wall time of the median iteration scaled to 60,000 environment steps (the seed's
+    /// batch; from He initialisation every episode runs to its timeout, so the batch is
+    /// larger).
     pub seconds_per_iteration: f64,
-    /// Wall time of the measured iteration as it ran.
+    /// Every measured iteration, scaled the same way, in order.
+    pub iteration_seconds: Vec<f64>,
+    /// Wall time of the median iteration as it ran.
     pub measured_seconds: f64,
-    /// Environment steps in the measured iteration.
+    /// Environment steps in the median iteration.
     pub steps: usize,
     /// Fisher-vector products on every k-th state (policy and value fit).
     pub fisher_every: usize,
@@ -123,7 +126,7 @@ pub struct LearnBench {
     pub policy_hidden: Vec<usize>,
     /// Hidden widths of the value network.
     pub value_hidden: Vec<usize>,
-    /// The parts of the iteration, seconds scaled to 60,000 steps like the total.
+    /// The parts of the median iteration, seconds scaled to 60,000 steps like the total.
     pub parts: crate::rl::learner::Timings,
     /// The largest part.
     pub bottleneck: String,
@@ -151,10 +154,11 @@ pub struct LearnBench {
 /// The seed's iteration size, to which the timings are scaled.
 const SEED_STEPS: f64 = 60_000.0;
 
-/// Runs one iteration of `config` from He initialisation, `bc_steps` BC steps, the GEMM
-/// comparison and the simulator measurement.
+/// Runs `iterations` iterations of `config` from He initialisation, `bc_steps` BC steps, the
+/// GEMM comparison and the simulator measurement.
 pub fn bench_learn(
     config: crate::rl::config::RlConfig,
+    iterations: usize,
     bc_steps: usize,
 ) -> Result<LearnBench, Box<dyn std::error::Error>> {
     use crate::demos::Demonstrations;
@@ -165,11 +169,19 @@ pub fn bench_learn(
     let value = fresh_value(&config);
     let worlds = training_worlds(&config)?;
     let mut learner = Learner::new(config.clone(), policy, value, worlds.clone());
-    let start = Instant::now();
-    let stats = learner.iterate(0)?;
-    let measured_seconds = start.elapsed().as_secs_f64();
-    let scale = SEED_STEPS / stats.steps.max(1) as f64;
-    let parts = stats.timings.scaled(scale);
+    // Several iterations, and the median one reported: this machine's speed drifts by tens
+    // of percent from minute to minute, and one iteration is one sample of it.
+    let mut runs = Vec::new();
+    for i in 0..iterations.max(1) {
+        let start = Instant::now();
+        let stats = learner.iterate(i)?;
+        let seconds = start.elapsed().as_secs_f64();
+        runs.push((seconds * SEED_STEPS / stats.steps.max(1) as f64, seconds, stats));
+    }
+    let iteration_seconds: Vec<f64> = runs.iter().map(|r| r.0).collect();
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (seconds_per_iteration, measured_seconds, stats) = runs.swap_remove(runs.len() / 2);
+    let parts = stats.timings.scaled(SEED_STEPS / stats.steps.max(1) as f64);
     let bottleneck =
         parts.parts().into_iter().max_by(|a, b| a.1.total_cmp(&b.1)).map_or("", |p| p.0).to_string();
 
@@ -205,7 +217,8 @@ pub fn bench_learn(
         .unwrap_or(gemm::GemmFigure { name: "none".into(), gmacs: 0.0 });
     let sim_steps_per_sec_per_core = env_steps_per_sec(worlds, learner.episode_config(), 2.0)?;
     Ok(LearnBench {
-        seconds_per_iteration: measured_seconds * scale,
+        seconds_per_iteration,
+        iteration_seconds,
         measured_seconds,
         steps: stats.steps,
         fisher_every: config.fisher_subsample,

@@ -57,9 +57,10 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
-    /// One CPO iteration with the paper's network from He initialisation on the training
-    /// maps, split into sampling, advantages, policy gradient, CG / Fisher-vector products,
-    /// line search and value fit; and the time of a behaviour-cloning step (batch 128).
+    /// CPO iterations with the paper's network from He initialisation on the training maps
+    /// (the median of --iterations), split into sampling, advantages, policy gradient,
+    /// CG / Fisher-vector products, line search and value fit; a behaviour-cloning step
+    /// (batch 128); the matrix kernel against reference SGEMMs; the simulator's steps.
     Learn {
         /// Environment steps of the iteration (seed: 60000).
         #[arg(long, default_value_t = RlConfig::default().steps_per_iteration)]
@@ -67,6 +68,9 @@ pub enum BenchCommand {
         /// Fisher-vector products on every k-th sample.
         #[arg(long, default_value_t = RlConfig::default().fisher_subsample)]
         fisher_subsample: usize,
+        /// CPO iterations to time (the median one is reported).
+        #[arg(long, default_value_t = 3)]
+        iterations: usize,
         /// Behaviour-cloning steps to time.
         #[arg(long, default_value_t = 1000)]
         bc_steps: usize,
@@ -81,20 +85,24 @@ pub enum BenchCommand {
 pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
     let (map, seconds, json) = match command {
         BenchCommand::Sim { map, seconds, json } => (map, seconds, json),
-        BenchCommand::Learn { steps, fisher_subsample, bc_steps, json } => {
+        BenchCommand::Learn { steps, fisher_subsample, iterations, bc_steps, json } => {
             let config = RlConfig {
                 steps_per_iteration: *steps,
                 fisher_subsample: *fisher_subsample,
                 ..RlConfig::default()
             };
-            let r = bench_learn(config, *bc_steps)?;
+            let r = bench_learn(config, *iterations, *bc_steps)?;
             if *json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
                 println!(
-                    "one CPO iteration, paper network for policy and value, {} threads: {:.2} s for {} steps, \
-                     {:.2} s per 60,000",
-                    r.threads, r.measured_seconds, r.steps, r.seconds_per_iteration
+                    "CPO iterations, paper network for policy and value, {} threads: {} s per 60,000 steps",
+                    r.threads,
+                    r.iteration_seconds.iter().map(|s| format!("{s:.2}")).collect::<Vec<_>>().join(", ")
+                );
+                println!(
+                    "median: {:.2} s per 60,000 steps ({:.2} s for {} steps)",
+                    r.seconds_per_iteration, r.measured_seconds, r.steps
                 );
                 println!(
                     "  (Fisher products on every {}th state, {} CG iterations, damping {})",

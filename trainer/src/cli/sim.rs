@@ -86,6 +86,9 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
     let (map, seconds, json) = match command {
         BenchCommand::Sim { map, seconds, json } => (map, seconds, json),
         BenchCommand::Learn { steps, fisher_subsample, iterations, bc_steps, json } => {
+            if *steps == 0 || *iterations == 0 || *bc_steps == 0 {
+                return Err("bench learn: --steps, --iterations and --bc-steps must be at least 1".into());
+            }
             let config = RlConfig {
                 steps_per_iteration: *steps,
                 fisher_subsample: *fisher_subsample,

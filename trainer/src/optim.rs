@@ -49,40 +49,16 @@ impl Adam {
         let correction2 = 1.0 - c.beta2.powi(self.steps);
         // Every tensor's parameters in chunks, all in one parallel pass: parameters are
         // independent, so the result is the same for any thread count.
+        let grads: Vec<Vec<&[f32]>> = parts.iter().map(|g| g.tensors().collect()).collect();
         let mut tasks = Vec::new();
-        let tensors = net
-            .weights
-            .iter_mut()
-            .map(|w| w.as_mut_slice())
-            .chain(net.biases.iter_mut().map(|b| b.as_mut_slice()));
-        let m = self
-            .m
-            .weights
-            .iter_mut()
-            .map(|w| w.as_mut_slice())
-            .chain(self.m.biases.iter_mut().map(|b| b.as_mut_slice()));
-        let v = self
-            .v
-            .weights
-            .iter_mut()
-            .map(|w| w.as_mut_slice())
-            .chain(self.v.biases.iter_mut().map(|b| b.as_mut_slice()));
-        for (t, (p, (m, v))) in tensors.zip(m.zip(v)).enumerate() {
-            let grads: Vec<&[f32]> = parts
-                .iter()
-                .map(|g| {
-                    if t < g.weights.len() {
-                        g.weights[t].as_slice()
-                    } else {
-                        g.biases[t - g.weights.len()].as_slice()
-                    }
-                })
-                .collect();
+        for (t, (p, (m, v))) in
+            net.tensors_mut().zip(self.m.tensors_mut().zip(self.v.tensors_mut())).enumerate()
+        {
             for (k, (p, (m, v))) in
                 p.chunks_mut(CHUNK).zip(m.chunks_mut(CHUNK).zip(v.chunks_mut(CHUNK))).enumerate()
             {
                 let range = k * CHUNK..k * CHUNK + p.len();
-                tasks.push((p, m, v, grads.iter().map(|g| &g[range.clone()]).collect::<Vec<_>>()));
+                tasks.push((p, m, v, grads.iter().map(|g| &g[t][range.clone()]).collect::<Vec<_>>()));
             }
         }
         tasks.into_par_iter().for_each(|(p, m, v, grads)| {

@@ -122,9 +122,7 @@ pub struct LearnBench {
     pub cg_iterations: usize,
     /// Damping of the Fisher-vector products.
     pub damping: f64,
-    /// Hidden widths of the policy network.
-    pub policy_hidden: Vec<usize>,
-    /// Hidden widths of the value network.
+    /// Hidden widths of the value network (the policy's are the same: one `hidden` setting).
     pub value_hidden: Vec<usize>,
     /// The parts of the median iteration, seconds scaled to 60,000 steps like the total.
     pub parts: crate::rl::learner::Timings,
@@ -224,7 +222,6 @@ pub fn bench_learn(
         fisher_every: config.fisher_subsample,
         cg_iterations: config.cg_iterations,
         damping: config.damping,
-        policy_hidden: config.hidden.clone(),
         value_hidden: config.hidden.clone(),
         parts,
         bottleneck,

@@ -190,6 +190,16 @@ impl Gradients {
         }
     }
 
+    /// Every tensor, in [`Mlp::flat`]'s order.
+    pub fn tensors(&self) -> impl Iterator<Item = &[f32]> {
+        tensors(&self.weights, &self.biases)
+    }
+
+    /// Every tensor, mutable, in [`Mlp::flat`]'s order.
+    pub fn tensors_mut(&mut self) -> impl Iterator<Item = &mut [f32]> {
+        tensors_mut(&mut self.weights, &mut self.biases)
+    }
+
     /// The flat vector, in [`Mlp::flat`]'s order.
     pub fn to_flat(&self) -> Vec<f64> {
         flatten(&self.weights, &self.biases)
@@ -203,20 +213,27 @@ impl Gradients {
     }
 }
 
-/// Every weight matrix (column-major storage order), then every bias vector.
+/// Every weight matrix (column-major storage order), then every bias vector: the tensors of
+/// the flat order.
+fn tensors<'a>(weights: &'a [DMatrix<f32>], biases: &'a [DVector<f32>]) -> impl Iterator<Item = &'a [f32]> {
+    weights.iter().map(|w| w.as_slice()).chain(biases.iter().map(|b| b.as_slice()))
+}
+
+/// [`tensors`], mutable.
+fn tensors_mut<'a>(
+    weights: &'a mut [DMatrix<f32>],
+    biases: &'a mut [DVector<f32>],
+) -> impl Iterator<Item = &'a mut [f32]> {
+    weights.iter_mut().map(|w| w.as_mut_slice()).chain(biases.iter_mut().map(|b| b.as_mut_slice()))
+}
+
 fn flatten(weights: &[DMatrix<f32>], biases: &[DVector<f32>]) -> Vec<f64> {
-    weights
-        .iter()
-        .flat_map(|w| w.iter())
-        .chain(biases.iter().flat_map(|b| b.iter()))
-        .map(|&v| f64::from(v))
-        .collect()
+    tensors(weights, biases).flatten().map(|&v| f64::from(v)).collect()
 }
 
 fn unflatten(weights: &mut [DMatrix<f32>], biases: &mut [DVector<f32>], flat: &[f64]) {
     let mut values = flat.iter();
-    for v in weights.iter_mut().flat_map(|w| w.iter_mut()).chain(biases.iter_mut().flat_map(|b| b.iter_mut()))
-    {
+    for v in tensors_mut(weights, biases).flatten() {
         *v = values.next().copied().unwrap_or(0.0) as f32;
     }
 }
@@ -257,6 +274,11 @@ impl Mlp {
     /// then every bias.
     pub fn flat(&self) -> Vec<f64> {
         flatten(&self.weights, &self.biases)
+    }
+
+    /// Every parameter tensor, mutable, in [`Mlp::flat`]'s order.
+    pub fn tensors_mut(&mut self) -> impl Iterator<Item = &mut [f32]> {
+        tensors_mut(&mut self.weights, &mut self.biases)
     }
 
     /// Sets all parameters from a vector in [`Mlp::flat`]'s order.
@@ -354,7 +376,7 @@ impl Mlp {
         let (sums, outputs) = self.sum_over_chunks(input.ncols().div_ceil(CHUNK), losses, |c, sums| {
             let forward = self.forward(&Self::chunk_of(input, c));
             self.backward_all(&forward, output_gradients(c * CHUNK, forward.output()), sums);
-            forward.activations.last().cloned().unwrap_or_else(|| DMatrix::zeros(0, 0))
+            forward.output().clone()
         });
         let rows = self.weights.last().map_or(0, |w| w.nrows());
         let mut out = DMatrix::zeros(rows, input.ncols());
@@ -403,20 +425,6 @@ impl Mlp {
             results.extend(part);
         }
         (total.unwrap_or_else(zeros), results)
-    }
-
-    /// The outputs of chunked forward passes, as one `outputs x batch` matrix.
-    pub fn outputs(forwards: &[Forward]) -> DMatrix<f32> {
-        let n: usize = forwards.iter().map(|f| f.output().ncols()).sum();
-        let rows = forwards.first().map_or(0, |f| f.output().nrows());
-        let mut out = DMatrix::zeros(rows, n);
-        let mut start = 0;
-        for f in forwards {
-            let o = f.output();
-            out.columns_mut(start, o.ncols()).copy_from(o);
-            start += o.ncols();
-        }
-        out
     }
 }
 
@@ -591,7 +599,8 @@ mod tests {
         let whole = net.forward(&x);
         let chunks = net.forward_chunks(&x);
         assert_eq!(chunks.len(), GROUP + 2);
-        let outputs = Mlp::outputs(&chunks);
+        let columns: Vec<_> = chunks.iter().flat_map(|f| f.output().column_iter()).collect();
+        let outputs = DMatrix::from_columns(&columns);
         assert_eq!(outputs, net.predict_chunks(&x), "the same chunks give the same bits");
         for (a, b) in outputs.iter().zip(whole.output().iter()) {
             assert!((a - b).abs() <= 1e-6, "{a} vs {b}");

@@ -224,16 +224,12 @@ impl Learner {
         let weights: Vec<f64> = adv.reward.iter().map(|a| -a / n).collect();
         let cost_weights: Vec<f64> = adv.cost.iter().map(|a| a / n_episodes).collect();
         // g and (for CPO) b share one pass over the batch.
-        let (outputs, gradients) = match c.algorithm {
-            Algorithm::Cpo => self.policy.weighted_log_prob_gradients(
-                &batch.observations,
-                &batch.actions,
-                &[&weights, &cost_weights],
-            ),
-            Algorithm::Trpo => {
-                self.policy.weighted_log_prob_gradients(&batch.observations, &batch.actions, &[&weights])
-            }
+        let weight_sets: &[&[f64]] = match c.algorithm {
+            Algorithm::Cpo => &[&weights, &cost_weights],
+            Algorithm::Trpo => &[&weights],
         };
+        let (outputs, gradients) =
+            self.policy.weighted_log_prob_gradients(&batch.observations, &batch.actions, weight_sets);
         let mut gradients = gradients.into_iter();
         let (g, b) = (gradients.next().unwrap_or_default(), gradients.next());
         let old_means = self.policy.means(&outputs);

@@ -1,6 +1,6 @@
 # tm3: written by `trainer maps`, ROS map_server format
 image: tm3.pgm
-resolution: 0.05
+resolution: 0.038461538461538464
 origin: [0.0, -10.0, 0.0]
 negate: 0
 occupied_thresh: 0.65

@@ -90,6 +90,7 @@ fn the_default_policy_is_the_trained_c1000_cpo_network_with_the_il_action_ranges
 #[test]
 fn the_default_policy_navigates_the_test_maps() {
     use trainer::eval::{evaluate_map, summarise};
+    use trainer::sim::env::EpisodeConfig;
     for (name, minimum) in [("default-int8.postcard", 0.4), ("example-random-int8.postcard", 0.0)] {
         let file = read(name);
         let policy = policy_core::Policy::from_bytes(&file).unwrap();
@@ -97,7 +98,7 @@ fn the_default_policy_navigates_the_test_maps() {
         for map in ["maze", "clutter"] {
             let world = trainer::cli::world(map).unwrap();
             let pairs = trainer::sim::pairs::evaluation_set(map, &world).unwrap();
-            episodes.extend(evaluate_map(&policy, world, &pairs[..20]));
+            episodes.extend(evaluate_map(&policy, world, &pairs[..20], EpisodeConfig::evaluation()));
         }
         let r = summarise(&episodes);
         println!("{name}: success {:.2}, timeout {:.2}, crash {:.2}", r.success, r.timeout, r.crash);

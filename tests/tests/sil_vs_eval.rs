@@ -7,6 +7,7 @@ use firmware_sim::sil::run::{SilConfig, run_episode};
 use policy_core::Policy;
 use trainer::eval::{evaluate_map, summarise};
 use trainer::maps::resolve_map;
+use trainer::sim::env::EpisodeConfig;
 use trainer::sim::pairs;
 use trainer::sim::world::World;
 
@@ -19,7 +20,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
     let path = format!("{}/../maps/pairs/simple.jsonl", env!("CARGO_MANIFEST_DIR"));
     let pairs = &pairs::read(std::path::Path::new(&path)).unwrap()[..40];
 
-    let eval = evaluate_map(&policy, World::new(map.name, map.grid), pairs);
+    let eval = evaluate_map(&policy, World::new(map.name, map.grid), pairs, EpisodeConfig::evaluation());
     let sil: Vec<_> =
         pairs.iter().map(|&p| run_episode(&policy, &world, p, SilConfig::default()).unwrap()).collect();
     let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();

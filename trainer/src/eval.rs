@@ -86,11 +86,17 @@ fn trace_outcome(outcome: Outcome) -> TraceOutcome {
     }
 }
 
-/// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios).
-pub fn evaluate_map(policy: &Policy<'_>, world: World, pairs: &[Pair]) -> Vec<Evaluated> {
+/// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios),
+/// under `config` (normally [`EpisodeConfig::evaluation`]).
+pub fn evaluate_map(
+    policy: &Policy<'_>,
+    world: World,
+    pairs: &[Pair],
+    config: EpisodeConfig,
+) -> Vec<Evaluated> {
     let worlds = Arc::new(vec![world]);
-    let mut env = Env::new(worlds.clone(), EpisodeConfig::evaluation(), 0);
-    let mut expert_env = Env::new(worlds, EpisodeConfig::evaluation(), 0);
+    let mut env = Env::new(worlds.clone(), config, 0);
+    let mut expert_env = Env::new(worlds, config, 0);
     let expert = Expert::default();
     pairs
         .iter()

@@ -21,6 +21,7 @@ pub mod expert;
 pub mod export;
 pub mod files;
 pub mod il;
+pub mod import;
 pub mod maps;
 pub mod nn;
 pub mod optim;

@@ -41,6 +41,9 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(cli::export::ExportArgs),
+    /// Convert the seed's released networks (an RL actor pickle or the frozen IL graph of
+    /// ethz-asl/rl-navigation) into a weights file.
+    Import(cli::import::ImportArgs),
     /// PNG plots: training curves (success and crash rates, the paper's Fig. 4) and
     /// evaluation bars (success / timeout / crash, Fig. 6).
     #[command(subcommand)]
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::ExpertEval(args) => cli::expert::expert_eval(args),
         Command::Demos(args) => cli::expert::demos(args),
         Command::Export(args) => cli::export::run(args),
+        Command::Import(args) => cli::import::import(args),
         Command::Eval(args) => cli::eval::eval(args),
         Command::Il(args) => cli::il::il(args),
         Command::Rl(args) => cli::rl::rl(args),

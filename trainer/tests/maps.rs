@@ -343,12 +343,17 @@ fn shipped_built_in_maps_are_byte_identical_to_their_generators() {
 
 #[test]
 fn built_in_maps_have_the_documented_extents() {
-    // (name, width and height in cells, origin); all at 5 cm.
-    let expected: [(&str, usize, usize, [f64; 2]); 8] = [
-        ("tm1", 200, 200, [-10.0, 0.0]),
-        ("tm2", 200, 200, [0.0, 0.0]),
-        ("tm3", 200, 200, [0.0, -10.0]),
-        ("tm123", 400, 400, [-10.0, -10.0]),
+    // (name, width and height in cells, origin); at 5 cm but for the Stage-placed seed
+    // rooms, whose cell is 20/520 m (see `stage_floorplan`).
+    let expected: [(&str, usize, usize, [f64; 2]); 12] = [
+        ("tm1", 260, 260, [-10.0, 0.0]),
+        ("tm2", 260, 260, [0.0, 0.0]),
+        ("tm3", 260, 260, [0.0, -10.0]),
+        ("tm123", 520, 520, [-10.0, -10.0]),
+        ("tm1-npy", 200, 200, [-10.0, 0.0]),
+        ("tm2-npy", 200, 200, [0.0, 0.0]),
+        ("tm3-npy", 200, 200, [0.0, -10.0]),
+        ("tm123-npy", 400, 400, [-10.0, -10.0]),
         ("simple", 200, 200, [-5.0, -5.0]),
         ("complex", 400, 280, [0.0, 0.0]),
         ("maze", 200, 200, [-5.0, -5.0]),
@@ -358,10 +363,9 @@ fn built_in_maps_have_the_documented_extents() {
     assert_eq!(names, expected.map(|e| e.0));
     for (name, width, height, origin) in expected {
         let grid = resolve_map(name).unwrap().grid;
-        assert_eq!(
-            (grid.width(), grid.height(), grid.resolution(), grid.origin()),
-            (width, height, 0.05, origin)
-        );
+        let resolution = if width % 260 == 0 { 20.0 / 520.0 } else { 0.05 };
+        assert_eq!((grid.width(), grid.height(), grid.resolution()), (width, height, resolution));
+        assert!(grid.origin().iter().zip(origin).all(|(a, b)| (a - b).abs() < 1e-9), "{name}");
     }
 }
 
@@ -371,8 +375,8 @@ fn at(grid: &Grid, x: f64, y: f64) -> Cell {
 }
 
 #[test]
-fn seed_rooms_follow_the_seed_segment_list() {
-    let tm1 = resolve_map("tm1").unwrap().grid;
+fn npy_seed_rooms_follow_the_seed_segment_list() {
+    let tm1 = resolve_map("tm1-npy").unwrap().grid;
     // H (-10, 7)-(-8, 7), 0.1 m thick, ends extended by 0.05 m: y in [6.95, 7.05], x to -7.95.
     assert_eq!(at(&tm1, -9.0, 7.02), O);
     assert_eq!(at(&tm1, -9.0, 6.97), O);
@@ -387,16 +391,16 @@ fn seed_rooms_follow_the_seed_segment_list() {
     // V (-3, 0)-(-3, 2) meets the bottom wall; free above y = 2.05.
     assert_eq!(at(&tm1, -3.0, 1.0), O);
     assert_eq!(at(&tm1, -3.0, 2.1), F);
-    let tm2 = resolve_map("tm2").unwrap().grid;
+    let tm2 = resolve_map("tm2-npy").unwrap().grid;
     // Pillar (1.5, 7), a 0.115 m square: cells with centres within 0.0575: 1.475 and 1.525.
     assert_eq!(at(&tm2, 1.48, 7.02), O);
     assert_eq!(at(&tm2, 1.58, 7.0), F);
     assert_eq!(at(&tm2, 4.27, 5.0), O); // V (4.25, 4)-(4.25, 6)
-    let tm3 = resolve_map("tm3").unwrap().grid;
+    let tm3 = resolve_map("tm3-npy").unwrap().grid;
     assert_eq!(at(&tm3, 3.0, -9.0), O); // H (1.5, -9)-(4.5, -9)
     assert_eq!(at(&tm3, 7.02, -8.98), O); // pillar (7, -9)
     assert_eq!(at(&tm3, 3.5, -3.4), F); // the gap between V (3.5, -4.25)-(3.5, -3.75) and V (3.5, -3)-...
-    let tm123 = resolve_map("tm123").unwrap().grid;
+    let tm123 = resolve_map("tm123-npy").unwrap().grid;
     // The bottom-left room is empty inside its walls: x, y in [-9.9, -0.05].
     for j in 0..tm123.height() {
         for i in 0..tm123.width() {
@@ -423,7 +427,7 @@ fn built_in_maps_are_connected_for_the_robot() {
         let grid = b.draw().grid;
         let space = free_space(&grid, ROBOT);
         let area = space.region_cells as f64 * grid.resolution().powi(2);
-        if b.name == "tm123" {
+        if b.name.starts_with("tm123") {
             // Four closed rooms of about 75-90 m^2 each: no region can hold more than one.
             assert!(space.connected_fraction() < 0.3 && area > 60.0, "tm123");
             continue;

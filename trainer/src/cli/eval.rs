@@ -5,7 +5,10 @@ use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
 use crate::maps::episodes::to_json_lines;
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
+use crate::sim::LaserSpec;
+use crate::sim::env::EpisodeConfig;
 use crate::sim::pairs::{self, EVALUATION_PAIRS};
+use crate::sim::robot::Integrator;
 use policy_core::Policy;
 use policy_core::weights::NumericKind;
 use std::path::{Path, PathBuf};
@@ -33,6 +36,49 @@ pub struct EvalArgs {
     /// Print JSON: {"overall": R, "maps": {"NAME": R}}.
     #[arg(long)]
     pub json: bool,
+    /// How commands move the robot: exact arcs, or Stage 4.1.1's forward Euler in 0.1 s
+    /// updates (the simulator the paper trained in).
+    #[arg(long, value_enum, default_value = "arc")]
+    pub integrator: IntegratorArg,
+    /// The laser: the UTM-30LX (0.25 deg between beams, 30 m), or the seed's Stage ranger
+    /// (270/1079 deg, 60 m).
+    #[arg(long, value_enum, default_value = "utm30lx")]
+    pub laser: LaserArg,
+}
+
+/// `--integrator`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum IntegratorArg {
+    /// Exact arcs in 20 ms sub-steps.
+    Arc,
+    /// Stage 4.1.1's integrator.
+    Stage,
+}
+
+/// `--laser`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum LaserArg {
+    /// Hokuyo UTM-30LX as ROS publishes it.
+    Utm30lx,
+    /// The seed's Stage ranger.
+    Stage,
+}
+
+impl EvalArgs {
+    /// The episode rules these flags ask for.
+    fn episode_config(&self) -> EpisodeConfig {
+        EpisodeConfig {
+            integrator: match self.integrator {
+                IntegratorArg::Arc => Integrator::Arc,
+                IntegratorArg::Stage => Integrator::Stage,
+            },
+            laser: match self.laser {
+                LaserArg::Utm30lx => LaserSpec::UTM30LX,
+                LaserArg::Stage => LaserSpec::STAGE_SEED,
+            },
+            ..EpisodeConfig::evaluation()
+        }
+    }
 }
 
 /// The pairs of a map: given, shipped (built-in maps), or drawn with the evaluation seed.
@@ -66,7 +112,8 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     for name in &args.maps {
         let world = world(name)?;
         let pairs = map_pairs(name, &world, args.pairs.as_deref())?;
-        let episodes = evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())]);
+        let episodes =
+            evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], args.episode_config());
         report.maps.insert(name.clone(), summarise(&episodes));
         all.extend(episodes);
     }

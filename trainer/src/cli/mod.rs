@@ -4,6 +4,7 @@ pub mod eval;
 pub mod expert;
 pub mod export;
 pub mod il;
+pub mod import;
 pub mod plot;
 pub mod rl;
 pub mod sim;

@@ -37,10 +37,38 @@ macro_rules! builtin {
 
 /// Every built-in map.
 pub const BUILTINS: &[Builtin] = &[
-    builtin!("tm1", seed_world::tm1, "seed training map 1 (top-left room of the seed world): simple walls"),
-    builtin!("tm2", seed_world::tm2, "seed training map 2 (top-right room): walls and pillars, medium"),
-    builtin!("tm3", seed_world::tm3, "seed training map 3 (bottom-right room): walls and pillars, complex"),
-    builtin!("tm123", seed_world::tm123, "the whole 20 m seed world: maps 1-3 and an empty room"),
+    builtin!("tm1", seed_world::tm1, "seed training map 1 (top-left room), as Stage places the seed bitmap"),
+    builtin!(
+        "tm2",
+        seed_world::tm2,
+        "seed training map 2 (top-right room), walls and pillars, as Stage places it"
+    ),
+    builtin!(
+        "tm3",
+        seed_world::tm3,
+        "seed training map 3 (bottom-right room), the hardest, as Stage places it"
+    ),
+    builtin!(
+        "tm123",
+        seed_world::tm123,
+        "the whole 20 m seed world as Stage places it: maps 1-3 and an empty room"
+    ),
+    builtin!(
+        "tm1-npy",
+        seed_world::tm1_npy,
+        "tm1 redrawn from the seed's npy (0.1 m walls): the shipped default's"
+    ),
+    builtin!(
+        "tm2-npy",
+        seed_world::tm2_npy,
+        "tm2 redrawn from the seed's npy (0.1 m walls): the shipped default's"
+    ),
+    builtin!(
+        "tm3-npy",
+        seed_world::tm3_npy,
+        "tm3 redrawn from the seed's npy (0.1 m walls): the shipped default's"
+    ),
+    builtin!("tm123-npy", seed_world::tm123_npy, "tm123 redrawn from the seed's npy: the shipped default's"),
     builtin!("simple", designed::simple, "IL demonstrations: a room with isolated boxes, discs, short walls"),
     builtin!(
         "complex",

@@ -18,6 +18,7 @@ pub mod occupancy;
 pub mod render;
 pub mod save;
 mod seed_world;
+pub mod stage_floorplan;
 mod yaml;
 
 pub use error::MapError;

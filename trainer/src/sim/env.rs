@@ -66,6 +66,8 @@ pub struct EpisodeConfig {
     /// the rest of [`Env::scan`] stale. The observation is the same; the step is cheaper. For
     /// learning only: the expert and the firmware read whole scans.
     pub observed_beams_only: bool,
+    /// How commands move the robot: exact arcs (default) or Stage's integrator.
+    pub integrator: robot::Integrator,
 }
 
 impl EpisodeConfig {
@@ -80,6 +82,7 @@ impl EpisodeConfig {
             noise: LaserNoise::default(),
             observation: ObsConfig::PAPER,
             observed_beams_only: false,
+            integrator: robot::Integrator::Arc,
         }
     }
 
@@ -289,7 +292,7 @@ impl Env {
     /// Drives (v, omega) for one 0.2 s period and scores the step.
     pub fn step(&mut self, v: f64, omega: f64) -> Transition {
         let before = self.shaping_distance();
-        let motion = robot::drive(self.worlds[self.world].caster(), self.pose, v, omega);
+        let motion = self.config.integrator.drive(self.worlds[self.world].caster(), self.pose, v, omega);
         self.pose = motion.pose;
         self.path_length += motion.distance;
         self.steps += 1;

@@ -205,6 +205,17 @@ impl LaserSpec {
         max_range: 30.0,
     };
 
+    /// The seed's simulated laser as Stage 4.1.1 traces it (seed `maps/stage/turtlebot/hokuyo.inc`:
+    /// `fov 270.0`, `samples 1080`, `range [0.0 60.0]`; Stage's `model_ranger.cc` puts the
+    /// first and last beams at -fov/2 and +fov/2, so beams are 270/1079 deg apart, not 0.25).
+    pub const STAGE_SEED: LaserSpec = LaserSpec {
+        beams: 1080,
+        angle_min: -135.0 * std::f64::consts::PI / 180.0,
+        angle_increment: 270.0 / 1079.0 * std::f64::consts::PI / 180.0,
+        forward_offset: 0.13,
+        max_range: 60.0,
+    };
+
     /// Map-frame position of the laser for a robot centre pose (x, y, heading).
     pub fn origin(&self, pose: [f64; 3]) -> [f64; 2] {
         let [x, y, heading] = pose;

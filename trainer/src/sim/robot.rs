@@ -1,6 +1,8 @@
 //! The Kobuki base: a disc on differential drive, commands held for one control period and
 //! integrated as exact arcs in sub-steps, with Stage's collision rule (a move that would
-//! overlap an obstacle is refused and the robot stalls).
+//! overlap an obstacle is refused and the robot stalls). [`Integrator::Stage`] integrates
+//! instead as Stage 4.1.1 does, which the recordings in `trainer/tests/data/stage/` match to
+//! the last bit.
 
 use super::raycast::RayCaster;
 
@@ -98,6 +100,56 @@ pub fn drive(caster: &RayCaster, pose: Pose, v: f64, omega: f64) -> Motion {
     drive_for(caster, pose, v, omega, PERIOD, SUBSTEPS)
 }
 
+/// How a command is integrated over one control period.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Integrator {
+    /// Exact arcs in [`SUBSTEPS`] sub-steps ([`drive`]): the continuous motion of a
+    /// differential drive, and what the firmware's SIL harness uses.
+    #[default]
+    Arc,
+    /// Stage 4.1.1's `ModelPosition::Move` ([`drive_stage`]), the simulator the paper trained in.
+    Stage,
+}
+
+impl Integrator {
+    /// Drives the command (clamped) for one period.
+    pub fn drive(self, caster: &RayCaster, pose: Pose, v: f64, omega: f64) -> Motion {
+        match self {
+            Integrator::Arc => drive(caster, pose, v, omega),
+            Integrator::Stage => drive_stage(caster, pose, v, omega),
+        }
+    }
+}
+
+/// Stage's updates per control period: `interval_sim 100` ms (seed `train_env.world`) in a
+/// period of 0.2 s.
+pub const STAGE_UPDATES: usize = 2;
+
+/// Drives the command (clamped) for one period as Stage 4.1.1 does (`model_position.cc`,
+/// `ModelPosition::Move`): each 0.1 s update moves v·dt along the current heading, then turns
+/// by omega·dt (forward Euler); an update whose end pose collides is undone whole and stalls.
+/// The result's `stalled` is the last update's, as `Stalled()` reports it after the period.
+/// Two differences remain: Stage's footprint is the seed's 16-gon and its obstacles a 1 cm
+/// raster, where we test a disc against the map's cells; and Stage keeps the previous stall
+/// flag on a (0, 0) command, where we report no stall.
+pub fn drive_stage(caster: &RayCaster, pose: Pose, v: f64, omega: f64) -> Motion {
+    let (v, omega) = clamp_command(v, omega);
+    let dt = PERIOD / STAGE_UPDATES as f64;
+    let mut current = pose;
+    let mut stalled = false;
+    let mut distance = 0.0;
+    for _ in 0..STAGE_UPDATES {
+        let [x, y, theta] = current;
+        let next = [x + v * dt * theta.cos(), y + v * dt * theta.sin(), wrap_angle(theta + omega * dt)];
+        stalled = collides(caster, next[0], next[1]);
+        if !stalled {
+            current = next;
+            distance += v.abs() * dt;
+        }
+    }
+    Motion { pose: current, stalled, distance }
+}
+
 /// [`drive`] for `duration` seconds in `substeps` arcs (the SIL harness moves its virtual
 /// Kobuki every 20 ms, one sub-step each).
 pub fn drive_for(
@@ -151,6 +203,31 @@ mod tests {
         assert_eq!(integrate_arc([1.0, 2.0, 0.0], 0.0, 1.0, 0.5), [1.0, 2.0, 0.5]);
         let s = integrate_arc([0.0, 0.0, PI / 2.0], 0.7, 0.0, 0.2);
         assert!(s[0].abs() < 1e-12 && (s[1] - 0.14).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stage_moves_along_the_heading_then_turns_in_each_update() {
+        // Two forward-Euler updates of 0.1 s, by hand: (0.05, 0) then turn 0.25 rad, then
+        // (0.05 cos 0.25, 0.05 sin 0.25) and turn again.
+        let m = drive_stage(&open_caster(), [0.0, 0.0, 0.0], 0.5, 2.5);
+        let expected = [0.05 + 0.05 * 0.25f64.cos(), 0.05 * 0.25f64.sin(), 0.5];
+        assert!(m.pose.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-15), "{:?}", m.pose);
+        assert!(!m.stalled && (m.distance - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_stage_update_into_a_wall_is_undone_whole() {
+        let mut grid = Grid::free(200, 200, 0.05, [-5.0, -5.0]);
+        for j in 0..200 {
+            grid.set(120, j, Cell::Occupied); // wall face at x = 1.0
+        }
+        let caster = RayCaster::new(grid);
+        // 0.1 m fits before the wall, the second 0.07 m step would not.
+        let start = [1.0 - RADIUS - 0.1, 0.0, 0.0];
+        let m = drive_stage(&caster, start, 0.7, 0.0);
+        assert!(m.stalled && (m.pose[0] - (start[0] + 0.07)).abs() < 1e-12, "{:?}", m.pose);
+        // Turning in place there succeeds, so the period ends unstalled.
+        assert!(!drive_stage(&caster, m.pose, 0.0, 1.0).stalled);
     }
 
     #[test]

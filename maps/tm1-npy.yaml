@@ -1,0 +1,8 @@
+# tm1-npy: written by `trainer maps`, ROS map_server format
+image: tm1-npy.pgm
+resolution: 0.05
+origin: [-10.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary

@@ -7,7 +7,7 @@
 //                   prints "X Y A STALLED" (GetGlobalPose, Stalled as 0 or 1)
 //   scan            prints the ranger's last ranges, beam 0 at -fov/2 (as stage_ros
 //                   publishes them), space-separated, then the sample count as a check
-//   quit            exits
+//   quit            exits (as does the end of input)
 //
 // After loading it prints a line "ready". Every number is printed with 17 significant digits, so the recording is exact. The
 // ranger updates during World::Update(), so a scan after "pose" needs a "step 0 0 1".
@@ -15,6 +15,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <unistd.h>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -78,10 +79,12 @@ int main(int argc, char** argv) {
       std::printf("%zu\n", ranges.size());
       std::fflush(stdout);
     } else if (verb == "quit") {
-      return 0;
+      break;
     } else {
       std::cout << "error: unknown request " << verb << std::endl;
     }
   }
-  return 0;
+  // Stage 4.1.1 crashes in its static teardown (SIGSEGV after main returns): leave at once.
+  std::fflush(stdout);
+  _exit(0);
 }

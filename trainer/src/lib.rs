@@ -27,6 +27,7 @@ pub mod nn;
 pub mod optim;
 pub mod params;
 pub mod plot;
+pub mod reproduction;
 pub mod rl;
 pub mod sim;
 pub mod zoo;

@@ -41,6 +41,9 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(cli::export::ExportArgs),
+    /// The paper's comparisons: evaluate every `trainer zoo` run of a folder (MODEL-sSEED) on
+    /// the test maps and the training rooms; JSON, a Markdown table and training curves.
+    Reproduction(cli::reproduction::ReproductionArgs),
     /// Convert the seed's released networks (an RL actor pickle or the frozen IL graph of
     /// ethz-asl/rl-navigation) into a weights file.
     Import(cli::import::ImportArgs),
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         Command::Demos(args) => cli::expert::demos(args),
         Command::Export(args) => cli::export::run(args),
         Command::Import(args) => cli::import::import(args),
+        Command::Reproduction(args) => cli::reproduction::reproduction(args),
         Command::Eval(args) => cli::eval::eval(args),
         Command::Il(args) => cli::il::il(args),
         Command::Rl(args) => cli::rl::rl(args),

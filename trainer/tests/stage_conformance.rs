@@ -102,3 +102,71 @@ fn exact_arcs_differ_from_stage_by_at_most_2_5_cm_per_command() {
     assert!(worst > 0.01 && worst < 0.025, "{worst}");
     assert!(agreement >= 0.98, "{agreement}");
 }
+
+/// One step of a recorded Stage episode: pose before, command, pose after, stalled.
+type Step = ([f64; 3], [f64; 2], [f64; 3], bool);
+
+/// A recorded Stage episode.
+fn episode(name: &str) -> Vec<Step> {
+    recording(name)
+        .iter()
+        .map(|step| {
+            let (p, c, a) = (numbers(&step["pose"]), numbers(&step["command"]), numbers(&step["after"]));
+            ([p[0], p[1], p[2]], [c[0], c[1]], [a[0], a[1], a[2]], a[3] == 1.0)
+        })
+        .collect()
+}
+
+#[test]
+fn stage_episodes_replay_step_by_step_and_end_as_in_stage() {
+    let world = seed_world();
+    for name in ["episode-default-tm2-3.jsonl", "episode-office-actor1000-tm2-0.jsonl"] {
+        let steps = episode(name);
+        for (k, (before, [v, w], after, stalled)) in steps.iter().enumerate() {
+            let ours = Integrator::Stage.drive(world.caster(), *before, *v, *w);
+            let error = (ours.pose[0] - after[0]).hypot(ours.pose[1] - after[1]);
+            // Free driving is exact; in the contact step our disc and Stage's 16-gon stall in
+            // different updates of the period, so the pose there agrees to a centimetre.
+            let tolerance = if *stalled { 0.01 } else { 1e-12 };
+            assert!(
+                ours.stalled == *stalled && error < tolerance,
+                "{name} step {k}: {ours:?} vs {after:?} {stalled}"
+            );
+        }
+    }
+    // The authors' actor drives into a wall of tm2 at its 277th step; ours reaches the target.
+    assert!(episode("episode-office-actor1000-tm2-0.jsonl").last().unwrap().3);
+    assert!(!episode("episode-default-tm2-3.jsonl").iter().any(|s| s.3));
+}
+
+#[test]
+fn the_default_policy_commands_what_it_commanded_in_stage() {
+    // Recorded with weights/default-f32.postcard (c1000+CPO, 450 iterations); a new default
+    // needs a new recording (tools/stage-reference/README.md).
+    let bytes =
+        std::fs::read(format!("{}/../weights/default-f32.postcard", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let policy = policy_core::Policy::from_bytes(&bytes).unwrap();
+    let provenance = policy.model().header().provenance;
+    assert_eq!((provenance.model, provenance.iterations), ("c1000+CPO", 450), "re-record the Stage episode");
+    let world = seed_world();
+    let laser = LaserSpec::STAGE_SEED;
+    let pairs = format!("{}/../maps/pairs/tm2.jsonl", env!("CARGO_MANIFEST_DIR"));
+    let target = trainer::sim::pairs::read(std::path::Path::new(&pairs)).unwrap()[3].target;
+    let mut ranges = vec![0.0f32; laser.beams];
+    let mut ws = policy_core::mlp::DefaultWorkspace::new();
+    let steps = episode("episode-default-tm2-3.jsonl");
+    let mut close = 0;
+    for (pose, [v, w], _, _) in &steps {
+        laser.scan(world.caster(), *pose, &mut ranges);
+        let (dx, dy) = (target[0] - pose[0], target[1] - pose[1]);
+        let (s, c) = pose[2].sin_cos();
+        let relative = policy_core::Target { x: (c * dx + s * dy) as f32, y: (-s * dx + c * dy) as f32 };
+        let (action, _) = policy.step(&ranges, relative, &mut ws).unwrap();
+        close +=
+            usize::from((f64::from(action.v) - v).abs() < 0.05 && (f64::from(action.omega) - w).abs() < 0.05);
+    }
+    // Scans differ by up to a centimetre (Stage's 1 cm raster), which moves a sector's minimum;
+    // near the target, where the bearing swings fast, a command can differ more.
+    println!("{close} of {} commands within 0.05 m/s and 0.05 rad/s of Stage's", steps.len());
+    assert!(close * 10 >= steps.len() * 9, "{close} of {}", steps.len());
+}

@@ -6,6 +6,7 @@ pub mod export;
 pub mod il;
 pub mod import;
 pub mod plot;
+pub mod reproduction;
 pub mod rl;
 pub mod sim;
 pub mod zoo;

@@ -164,7 +164,8 @@ mod tests {
         assert_eq!((world.width(), world.height()), (520, 520));
         assert_eq!(world.resolution(), 20.0 / 520.0);
         assert_eq!(world.origin(), [-10.0, -10.0]);
-        let thickness = (0..20).take_while(|&i| world.cell(i, 260) == Some(Cell::Occupied)).count();
+        // Row 65 (y = -7.5) crosses the empty bottom-left room: only the outer wall is at its left.
+        let thickness = (0..20).take_while(|&i| world.cell(i, 65) == Some(Cell::Occupied)).count();
         assert_eq!(thickness, 3);
     }
 

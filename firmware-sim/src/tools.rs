@@ -139,7 +139,7 @@ mod tests {
     #[test]
     fn encode_matches_the_reference_examples() {
         // (0.3 m/s, 0.7 rad/s): R = 428.57 -> 428 = 0x01AC, S = 543.57 * 0.7 = 380.5 -> 380 =
-        // 0x017C (kobuki-protocol.md §2.1). Packet: AA 55 06 01 04 7C 01 AC 01 + XOR.
+        // 0x017C (docs/kobuki-protocol.md §2.1). Packet: AA 55 06 01 04 7C 01 AC 01 + XOR.
         let (control, bytes) = kobuki_encode(0.3, 0.7);
         assert_eq!((control.speed, control.radius), (380, 428));
         let xor = [0x06u8, 0x01, 0x04, 0x7C, 0x01, 0xAC, 0x01].iter().fold(0, |a, b| a ^ b);

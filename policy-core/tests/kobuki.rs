@@ -1,4 +1,4 @@
-//! Conformance tests of `policy_core::kobuki` against `shared/reference/kobuki-protocol.md`.
+//! Conformance tests of `policy_core::kobuki` against `docs/kobuki-protocol.md`.
 //!
 //! Every expected byte vector is written out literally, derived by hand from the spec in the
 //! comment next to it (XORs worked left to right); none is produced by the code under test.

@@ -1,7 +1,7 @@
 //! SCIP 2.0: commands and the reply decoder, against byte vectors derived by hand from the
-//! specification and against an independent encoder written here from the reference (§2.3, §3,
-//! §5.2-§5.4), plus deterministic fuzzing: no byte sequence may panic, and the decoder must
-//! come back on the next valid reply after any error.
+//! specification and against an independent encoder written here from the reference
+//! `docs/scip2.md` ("ref. §N": §2.3, §3, §5.2-§5.4), plus deterministic fuzzing: no byte
+//! sequence may panic, and the decoder must come back on the next valid reply after any error.
 
 // Test code: a failed expectation should panic loudly.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]

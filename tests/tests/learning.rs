@@ -4,6 +4,7 @@
 
 use std::path::Path;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use trainer::demos::record;
 use trainer::export::{ExportSpec, export};
 use trainer::il::{BcConfig, IL_ACTIONS, train_bc};
@@ -11,7 +12,7 @@ use trainer::nn::{Activation, Mlp};
 use trainer::params::MlpParams;
 use trainer::rl::checkpoint::Checkpoint;
 use trainer::rl::config::RlConfig;
-use trainer::rl::run::{CHECKPOINT, METRICS, METRICS_HEADER, Run};
+use trainer::rl::run::{CHECKPOINT, METRICS, METRICS_HEADER, Progress, Run};
 
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{Activation as FileActivation, NumericKind, Provenance};
@@ -73,22 +74,34 @@ fn il_then_cpo_runs_and_a_resumed_run_equals_an_uninterrupted_one() {
     let whole = scratch.join("whole");
     let mut run = Run::start(&whole, tiny(3), Some(&il)).unwrap();
     assert_eq!(run.learner.policy.actions, IL_ACTIONS, "RL keeps the IL action ranges");
-    run.train().unwrap();
+    assert_eq!(run.train(&AtomicBool::new(false)).unwrap(), Progress::Finished);
 
     // The same run killed after one iteration (its checkpoint), then resumed.
     let killed = scratch.join("killed");
     let mut first = Run::start(&killed, tiny(1), Some(&il)).unwrap();
-    first.train().unwrap();
+    first.train(&AtomicBool::new(false)).unwrap();
     let mut resumed = Run::resume(&killed).unwrap();
     resumed.learner.config.iterations = 3;
-    resumed.train().unwrap();
+    resumed.train(&AtomicBool::new(false)).unwrap();
+
+    // The same run asked to stop (SIGTERM) during its first iteration: it stops after it with
+    // a checkpoint, and resumes to the same end.
+    let stopped = scratch.join("stopped");
+    let mut first = Run::start(&stopped, tiny(3), Some(&il)).unwrap();
+    assert_eq!(first.train(&AtomicBool::new(true)).unwrap(), Progress::Stopped { iteration: 1 });
+    assert_eq!(Checkpoint::load(&stopped.join(CHECKPOINT)).unwrap().iteration, 1);
+    let mut resumed = Run::resume(&stopped).unwrap();
+    assert_eq!(resumed.train(&AtomicBool::new(false)).unwrap(), Progress::Finished);
+    let c = Checkpoint::load(&stopped.join(CHECKPOINT)).unwrap();
 
     let a = Checkpoint::load(&whole.join(CHECKPOINT)).unwrap();
     let b = Checkpoint::load(&killed.join(CHECKPOINT)).unwrap();
     assert_eq!(a.iteration, 3);
     assert_eq!((a.policy.clone(), a.value.clone(), a.log_std), (b.policy, b.value, b.log_std));
+    assert_eq!((a.policy.clone(), a.value.clone(), a.log_std), (c.policy, c.value, c.log_std));
     let rows = rows_without_timing(&whole);
     assert_eq!(rows, rows_without_timing(&killed));
+    assert_eq!(rows, rows_without_timing(&stopped));
     assert_eq!(rows.len(), 4);
     assert_eq!(rows[0], METRICS_HEADER.split(',').take(14).collect::<Vec<_>>().join(","));
     for row in &rows[1..] {
@@ -123,7 +136,7 @@ fn the_v2r_variant_trains_and_exports_to_a_calibrated_int8_file() {
     };
     let mut run = Run::start(&dir, config, None).unwrap();
     assert_eq!(run.learner.policy.net.weights[0].ncols(), 12);
-    run.train().unwrap();
+    run.train(&AtomicBool::new(false)).unwrap();
     let checkpoint = Checkpoint::load(&dir.join(CHECKPOINT)).unwrap();
     let int8 = export_checkpoint(&checkpoint, NumericKind::Int8, "V2R test", "unknown").unwrap();
     let policy = Policy::from_bytes(&int8).unwrap();
@@ -162,13 +175,13 @@ fn a_zoo_recipe_trains_end_to_end_and_resumes() {
     let _ = std::fs::remove_dir_all(&dir);
     let recipe = find("s10+CPO").unwrap();
     let budget = Budget { il_steps: 30, iterations: 1, steps_per_iteration: 600, seed: 2 };
-    recipe.train(&dir, budget).unwrap();
+    recipe.train(&dir, budget, &[], &AtomicBool::new(false)).unwrap();
     let il = std::fs::read(dir.join("il.postcard")).unwrap();
     let first = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
     let model = policy_core::Model::from_bytes(&first).unwrap();
     assert_eq!(model.header().provenance.model, "s10+CPO");
     assert_eq!(model.header().provenance.iterations, 1);
-    recipe.train(&dir, Budget { iterations: 2, ..budget }).unwrap();
+    recipe.train(&dir, Budget { iterations: 2, ..budget }, &[], &AtomicBool::new(false)).unwrap();
     assert_eq!(std::fs::read(dir.join("il.postcard")).unwrap(), il, "IL is not redone");
     let second = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
     assert_eq!(policy_core::Model::from_bytes(&second).unwrap().header().provenance.iterations, 2);

@@ -1,6 +1,6 @@
 //! Imitation learning by behaviour cloning (the paper's pre-training, Sec. III-B): an L1 loss
 //! in physical units between the network's (v, omega) and the expert's, Adam, dropout after
-//! the first hidden layer, a validation split by trajectory (seed-code-facts §6).
+//! the first hidden layer, a validation split by trajectory (docs/seed-code-facts.md §6).
 
 use crate::demos::Demonstrations;
 use crate::nn::{Mlp, dropout_mask};
@@ -11,8 +11,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// The IL graph's output ranges: v = 0.55 tanh + 0.35 in [-0.2, 0.9] m/s and omega =
-/// (pi/2) tanh (seed IL graph `prediction = tanh(o) * [0.55, pi/2] + [0.35, 0]`, §1). They
-/// also hold the expert's back-off (-0.15 m/s); RL fine-tuning must keep the same ranges.
+/// (pi/2) tanh (seed IL graph `prediction = tanh(o) * [0.55, pi/2] + [0.35, 0]`,
+/// docs/seed-code-facts.md §1). They also hold the expert's back-off (-0.15 m/s); RL
+/// fine-tuning must keep the same ranges.
 pub const IL_ACTIONS: [ActionRange; 2] = [
     ActionRange { lo: -0.2, hi: 0.9 },
     ActionRange { lo: -core::f32::consts::FRAC_PI_2, hi: core::f32::consts::FRAC_PI_2 },

@@ -30,4 +30,6 @@ pub mod plot;
 pub mod reproduction;
 pub mod rl;
 pub mod sim;
+pub mod stop;
+pub mod sweep;
 pub mod zoo;

@@ -41,6 +41,10 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(cli::export::ExportArgs),
+    /// Sweeps of zoo runs (recipes x seeds x settings): plan a Slurm array job, run it
+    /// locally, follow it, collect a table.
+    #[command(subcommand)]
+    Sweep(cli::sweep::SweepCommand),
     /// The paper's comparisons: evaluate every `trainer zoo` run of a folder (MODEL-sSEED) on
     /// the test maps and the training rooms; JSON, a Markdown table and training curves.
     Reproduction(cli::reproduction::ReproductionArgs),
@@ -64,6 +68,7 @@ fn main() -> ExitCode {
         Command::Export(args) => cli::export::run(args),
         Command::Import(args) => cli::import::import(args),
         Command::Reproduction(args) => cli::reproduction::reproduction(args),
+        Command::Sweep(command) => cli::sweep::run(command),
         Command::Eval(args) => cli::eval::eval(args),
         Command::Il(args) => cli::il::il(args),
         Command::Rl(args) => cli::rl::rl(args),

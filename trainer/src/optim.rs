@@ -3,7 +3,7 @@
 use crate::nn::{Gradients, Mlp};
 
 /// Adam's hyper-parameters; the defaults are the seed IL graph's (`beta1 0.9, beta2 0.999,
-/// eps 1e-8`, seed-code-facts §6).
+/// eps 1e-8`, docs/seed-code-facts.md §6).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdamConfig {
     /// Step size.

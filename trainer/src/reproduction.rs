@@ -78,17 +78,19 @@ fn run_folders(runs: &Path) -> Result<Vec<RunFolder>, Box<dyn Error>> {
     Ok(folders)
 }
 
-/// Success / timeout / crash of `policy` over the fixed pairs of `maps`.
-fn evaluate(policy: &[u8], maps: &[&str]) -> Result<EvalResult, Box<dyn Error>> {
+/// Success / timeout / crash of the weights file `policy` over the first `episodes` fixed
+/// pairs of each of `maps`.
+pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalResult, Box<dyn Error>> {
     let policy = Policy::from_bytes(policy).map_err(|e| format!("{e}"))?;
-    let mut episodes = Vec::new();
+    let mut evaluated = Vec::new();
     for &name in maps {
         let map = crate::maps::resolve_map(name)?;
         let world = World::new(map.name, map.grid);
         let pairs = pairs::evaluation_set(name, &world)?;
-        episodes.extend(evaluate_map(&policy, world, &pairs, EpisodeConfig::evaluation()));
+        let pairs = &pairs[..episodes.min(pairs.len())];
+        evaluated.extend(evaluate_map(&policy, world, pairs, EpisodeConfig::evaluation()));
     }
-    Ok(summarise(&episodes))
+    Ok(summarise(&evaluated))
 }
 
 fn result(
@@ -102,8 +104,8 @@ fn result(
         model: model.to_string(),
         seed,
         iterations,
-        maze_clutter: evaluate(policy, &TEST_MAPS)?,
-        train_rooms: evaluate(policy, &TRAINING_ROOMS)?,
+        maze_clutter: evaluate(policy, &TEST_MAPS, pairs::EVALUATION_PAIRS)?,
+        train_rooms: evaluate(policy, &TRAINING_ROOMS, pairs::EVALUATION_PAIRS)?,
         paper: paper.to_string(),
         final_training_success: None,
         iterations_to_from_scratch_final: None,

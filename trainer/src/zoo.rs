@@ -14,11 +14,14 @@ use crate::il::{BcConfig, clone_to_weights};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
 use crate::rl::export::export_checkpoint;
+use crate::rl::run::Progress;
 use crate::rl::run::{CHECKPOINT, Run};
+use crate::rl::settings::{Setting, apply};
 use policy_core::obs::ObsConfig;
 use policy_core::weights::NumericKind;
 use std::path::Path;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// The RL stage of a recipe.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,7 +47,8 @@ pub struct Recipe {
     pub rl: Option<RlStage>,
     /// The V2R-style architecture (10 sectors, 3 x 512 ReLU).
     pub v2r: bool,
-    /// The paper's result on its test maps (success / timeout / crash %), facts §7.
+    /// The paper's result on its test maps (success / timeout / crash %),
+    /// docs/seed-code-facts.md §7.
     pub paper: &'static str,
 }
 
@@ -198,7 +202,7 @@ impl Recipe {
         if self.v2r { vec![512, 512, 512] } else { vec![1000, 300, 100] }
     }
 
-    /// The RL settings of this recipe.
+    /// The RL settings of this recipe, before any `--set`.
     pub fn rl_config(&self, stage: RlStage, budget: Budget) -> RlConfig {
         RlConfig {
             algorithm: stage.algorithm,
@@ -215,7 +219,17 @@ impl Recipe {
     }
 
     /// Trains the recipe into `dir`, resuming whatever is there.
-    pub fn train(&self, dir: &Path, budget: Budget) -> Result<(), Box<dyn std::error::Error>> {
+    ///
+    /// `settings` change the RL configuration (`trainer zoo --set`); a resumed run keeps the
+    /// settings it started with, which are in its checkpoint. Once `stop` is set, RL ends after
+    /// its current iteration with a checkpoint and no policy is exported.
+    pub fn train(
+        &self,
+        dir: &Path,
+        budget: Budget,
+        settings: &[Setting],
+        stop: &AtomicBool,
+    ) -> Result<Progress, Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
         let observation = if self.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
         let il = dir.join("il.postcard");
@@ -258,16 +272,19 @@ impl Recipe {
         let out = dir.join("policy-f32.postcard");
         let Some(stage) = self.rl else {
             std::fs::copy(&il, &out)?;
-            return Ok(());
+            return Ok(Progress::Finished);
         };
         let mut run = if resuming {
             let mut run = Run::resume(&run_dir)?;
             run.learner.config.iterations = run.learner.config.iterations.max(budget.iterations);
             run
         } else {
-            Run::start(&run_dir, self.rl_config(stage, budget), self.demos.map(|_| il.as_path()))?
+            let config = apply(&self.rl_config(stage, budget), settings)?;
+            Run::start(&run_dir, config, self.demos.map(|_| il.as_path()))?
         };
-        run.train()?;
+        if let stopped @ Progress::Stopped { .. } = run.train(stop)? {
+            return Ok(stopped);
+        }
         let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
         let file = export_checkpoint(
             &checkpoint,
@@ -277,7 +294,7 @@ impl Recipe {
         )?;
         write_atomically(&out, &file)?;
         eprintln!("{}: wrote {}", self.name, out.display());
-        Ok(())
+        Ok(Progress::Finished)
     }
 }
 

@@ -1,4 +1,4 @@
-//! A virtual Hokuyo UTM-30LX speaking SCIP 2.0 (`shared/reference/scip2.md`): it answers the
+//! A virtual Hokuyo UTM-30LX speaking SCIP 2.0 (`docs/scip2.md`): it answers the
 //! commands a driver sends and streams `MD` scan messages of the simulated world.
 //!
 //! This is the sensor side, written from the specification independently of the firmware's
@@ -45,7 +45,7 @@ struct Streaming {
     skip: u64,
     remaining: Option<u32>,
     /// The command line as received (`MD` and 13 digits); scan messages echo it with the
-    /// last two digits replaced by the scans still to come (spec §5.3).
+    /// last two digits replaced by the scans still to come (docs/scip2.md §5.3).
     echo: [u8; 15],
     next_ms: u64,
 }

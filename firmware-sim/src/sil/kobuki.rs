@@ -1,7 +1,7 @@
 //! A virtual Kobuki: it takes base control commands in the Kobuki serial protocol, turns
 //! (speed, radius) into wheel speeds, moves in the simulated world with the simulator's
 //! collision rule, and streams basic-sensor-data feedback at 50 Hz with the encoders and the
-//! bumper on contact (`shared/reference/kobuki-protocol.md` §2.1, §3, §4).
+//! bumper on contact (`docs/kobuki-protocol.md` §2.1, §3, §4).
 //!
 //! The feedback encoder here is written from the reference independently of the firmware's
 //! decoder in `policy_core::kobuki`, so that the SIL loop tests one against the other.

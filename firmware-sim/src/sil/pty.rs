@@ -1,5 +1,5 @@
 //! A real pseudo-terminal pair configured as a 115200 baud 8N1 serial line (raw mode, no
-//! flow control, as the Kobuki reference driver opens its port: kobuki-protocol.md §5), so
+//! flow control, as the Kobuki reference driver opens its port: docs/kobuki-protocol.md §5), so
 //! that the SIL bytes cross the kernel's tty layer as they would on the robot.
 //!
 //! The device side writes to and reads from the master, the firmware side the slave. The

@@ -18,7 +18,7 @@ use trainer::sim::world::World;
 /// Simulation time step, ms: a common divisor of the 20 ms feedback, 25 ms scan and 200 ms
 /// control periods.
 const TICK_MS: u64 = 5;
-/// ID of the base control sub-payload (kobuki-protocol.md §2).
+/// ID of the base control sub-payload (docs/kobuki-protocol.md §2).
 const BASE_CONTROL_ID: u8 = 0x01;
 
 /// What carries the bytes.

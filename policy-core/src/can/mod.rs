@@ -1,6 +1,6 @@
 //! The controller's CAN mapping, over the `embedded-can` traits.
 //!
-//! The Kobuki has no CAN interface of its own (see `shared/reference/kobuki-protocol.md` §7):
+//! The Kobuki has no CAN interface of its own (see `docs/kobuki-protocol.md` §7):
 //! this is the project's mapping between the navigation controller and a host or a
 //! CAN-to-serial bridge at the base. Standard 11-bit identifiers, all multi-byte fields
 //! little-endian, every frame a data frame of the exact length below:

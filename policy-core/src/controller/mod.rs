@@ -29,7 +29,7 @@ use supervisor::{Hazards, Stops, Supervisor};
 pub const PERIOD_MS: u64 = 200;
 /// Distance to the goal below which the robot stops, m (the training success radius).
 pub const GOAL_TOLERANCE_M: f32 = 0.1;
-/// The Kobuki's rated translational speed, m/s (kobuki-protocol.md §4.1).
+/// The Kobuki's rated translational speed, m/s (docs/kobuki-protocol.md §4.1).
 pub const MAX_LINEAR: f32 = 0.7;
 /// The Kobuki's rated rotational speed, rad/s (180 deg/s, §4.1).
 pub const MAX_ANGULAR: f32 = core::f32::consts::PI;

@@ -1,4 +1,4 @@
-//! Host -> robot commands (`kobuki-protocol.md` §2), each a typed value with its encoder.
+//! Host -> robot commands (`docs/kobuki-protocol.md` §2), each a typed value with its encoder.
 //!
 //! | command | ID | LEN | data (little-endian) |
 //! | --- | --- | --- | --- |

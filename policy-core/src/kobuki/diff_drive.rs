@@ -1,5 +1,5 @@
 //! (v, omega) -> Base Control (speed, radius), exactly as the reference driver's
-//! `DiffDrive::velocityCommands(vx, wz)` followed by `bound()` (`kobuki-protocol.md` §2.1).
+//! `DiffDrive::velocityCommands(vx, wz)` followed by `bound()` (`docs/kobuki-protocol.md` §2.1).
 //!
 //! ```text
 //! if |wz| < 1e-4:                          straight:  radius = 0, speed = 1000 vx

@@ -1,4 +1,4 @@
-//! Robot -> host feedback sub-payloads (`kobuki-protocol.md` §3), decoded into typed values.
+//! Robot -> host feedback sub-payloads (`docs/kobuki-protocol.md` §3), decoded into typed values.
 //!
 //! | ID | sub-payload | LEN |
 //! | --- | --- | --- |

@@ -1,7 +1,7 @@
 //! Streaming packet finder: bytes in (one at a time or in slices), validated packets and
 //! reports of dropped bytes out, from a static buffer of [`FINDER_CAPACITY`] bytes.
 //!
-//! # What it does (`kobuki-protocol.md` §1.3, `PacketFinderBase::update`)
+//! # What it does (`docs/kobuki-protocol.md` §1.3, `PacketFinderBase::update`)
 //!
 //! The finder looks at the oldest byte it holds (the *head*) and:
 //!

@@ -1,6 +1,6 @@
 //! Packet framing: `AA 55 | LENGTH | payload | XOR checksum`, the same in both directions.
 //!
-//! Reference: `kobuki-protocol.md` §1.1 (layout, checksum, byte order) and §1.2 (sizes).
+//! Reference: `docs/kobuki-protocol.md` §1.1 (layout, checksum, byte order) and §1.2 (sizes).
 //!
 //! ```text
 //! +------+------+--------+----------------------------+----------+

@@ -1,7 +1,7 @@
 //! The Kobuki (TurtleBot2 base) serial protocol: framing, commands, feedback, packet finder,
 //! the (v, omega) -> (speed, radius) conversion and wheel odometry.
 //!
-//! The source of truth is `shared/reference/kobuki-protocol.md` (cited below as §n), which
+//! The source of truth is `docs/kobuki-protocol.md` (cited below as §n), which
 //! follows the reference C++ driver (kobuki_core 1.4.0) wherever its code and the prose
 //! protocol documentation disagree, because the code is what talks to real robots.
 //!

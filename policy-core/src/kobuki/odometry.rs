@@ -1,6 +1,6 @@
 //! Wheel odometry from the encoder ticks of [`BasicSensorData`], as the
 //! reference driver's `DiffDrive::update` computes it and `kobuki_node` composes it
-//! (`kobuki-protocol.md` §4), in `f32` with libm.
+//! (`docs/kobuki-protocol.md` §4), in `f32` with libm.
 //!
 //! Per feedback packet:
 //!

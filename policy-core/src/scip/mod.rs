@@ -2,7 +2,8 @@
 //! the replies, without allocation and without a panic on any byte sequence.
 //!
 //! Sources: the Hokuyo specification C-42-03320B ("SPEC p.N") as summarised, with driver
-//! sources and real captures, in the team's SCIP 2.0 reference page `scip2.md` ("ref. §N").
+//! sources and real captures, in the project's SCIP 2.0 reference page `docs/scip2.md`
+//! ("ref. §N").
 //!
 //! - [`command`]: [`Command`] validated and encoded into a caller's buffer (`QT`, `RS`,
 //!   `SCIP2.0`, `TM2`, `VV`, `PP`, `II`, `BM`, `GD`/`GS`, `MD`/`MS`);

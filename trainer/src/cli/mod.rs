@@ -9,6 +9,7 @@ pub mod plot;
 pub mod reproduction;
 pub mod rl;
 pub mod sim;
+pub mod sweep;
 pub mod zoo;
 
 use crate::maps::resolve_map;

@@ -1,7 +1,7 @@
 //! `trainer rl`: policy optimisation with CPO or TRPO, from scratch or from an IL policy.
 
 use crate::rl::config::{Algorithm, Reward, RlConfig};
-use crate::rl::run::Run;
+use crate::rl::run::{Progress, Run};
 use clap::ValueEnum;
 use std::path::PathBuf;
 
@@ -123,7 +123,15 @@ pub fn rl(args: &RlArgs) -> Result<(), Box<dyn std::error::Error>> {
     } else {
         Run::start(&args.out, args.config(), args.init.as_deref())?
     };
-    run.train()?;
-    eprintln!("{} iterations done; checkpoint in {}", run.iteration, args.out.display());
+    // Ctrl-C or SIGTERM: a checkpoint after the current iteration, then `--resume` goes on.
+    let stop = crate::stop::on_signals()?;
+    match run.train(&stop)? {
+        Progress::Finished => {
+            eprintln!("{} iterations done; checkpoint in {}", run.iteration, args.out.display())
+        }
+        Progress::Stopped { iteration } => {
+            eprintln!("stopped at iteration {iteration}; resume with --resume --out {}", args.out.display())
+        }
+    }
     Ok(())
 }

@@ -1,5 +1,7 @@
 //! `trainer zoo`: the paper's Table II models by name.
 
+use crate::rl::run::Progress;
+use crate::rl::settings::Setting;
 use crate::zoo::{Budget, RECIPES, find};
 use std::path::PathBuf;
 
@@ -28,6 +30,10 @@ pub struct ZooArgs {
     /// Seed of every stage.
     #[arg(long, default_value_t = Budget::default().seed)]
     pub seed: u64,
+    /// Change an RL setting (a field of the run's config.json, e.g. max_kl=0.01); repeatable.
+    /// A resumed run keeps the settings it started with.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Setting::parse)]
+    pub settings: Vec<Setting>,
 }
 
 /// Lists or trains.
@@ -49,13 +55,16 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
     let name = args.name.as_deref().ok_or("give a recipe name (see --list)")?;
     let recipe = find(name).ok_or_else(|| format!("unknown recipe {name} (see trainer zoo --list)"))?;
     let out = args.out.as_ref().ok_or("give --out")?;
-    recipe.train(
-        out,
-        Budget {
-            il_steps: args.il_steps,
-            iterations: args.iterations,
-            steps_per_iteration: args.steps,
-            seed: args.seed,
-        },
-    )
+    let budget = Budget {
+        il_steps: args.il_steps,
+        iterations: args.iterations,
+        steps_per_iteration: args.steps,
+        seed: args.seed,
+    };
+    // Ctrl-C or SIGTERM: RL checkpoints after its current iteration; the same command resumes.
+    let stop = crate::stop::on_signals()?;
+    if let Progress::Stopped { iteration } = recipe.train(out, budget, &args.settings, &stop)? {
+        eprintln!("{name}: stopped at RL iteration {iteration}; the same command resumes");
+    }
+    Ok(())
 }

@@ -1,6 +1,6 @@
 //! Every hyper-parameter of a reinforcement-learning run, with its default and the source of
 //! that default (seed = ethz-asl/rl-navigation, `scripts/options.py` unless noted; see
-//! `shared/reference/seed-code-facts.md` §3-4).
+//! `docs/seed-code-facts.md` §3-4).
 
 use crate::sim::env::RewardKind;
 use serde::{Deserialize, Serialize};
@@ -12,7 +12,8 @@ pub enum Algorithm {
     /// collisions per episode is a constraint, not a reward term.
     Cpo,
     /// TRPO (Schulman et al. 2015) with a fixed collision penalty in the reward: CPO with the
-    /// constraint gradient set to 0, as the seed gets its TRPO baselines (facts §4).
+    /// constraint gradient set to 0, as the seed gets its TRPO baselines
+    /// (docs/seed-code-facts.md §4).
     Trpo,
 }
 

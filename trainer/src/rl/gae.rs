@@ -18,7 +18,7 @@ pub fn discounted_to_go(x: &[f64], factor: f64) -> Vec<f64> {
 ///
 /// The seed's terminal correction is kept: the last TD error is reduced by
 /// lambda gamma V(s'_T), so the bootstrap of the last step is scaled by (1 - lambda), whether
-/// the episode ended at the goal or at the timeout (facts §3, §10.4).
+/// the episode ended at the goal or at the timeout (docs/seed-code-facts.md §3, §10.4).
 pub fn gae(rewards: &[f64], values: &[f64], last_value: f64, gamma: f64, lambda: f64) -> Vec<f64> {
     let n = rewards.len();
     let deltas: Vec<f64> = (0..n)

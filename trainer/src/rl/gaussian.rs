@@ -1,6 +1,6 @@
 //! The stochastic policy: a diagonal Gaussian whose mean is the network's tanh output scaled
 //! to the action ranges and whose log-std is a learnt, state-independent vector of size 2
-//! (seed `cpo.py` l.65-103, facts §1).
+//! (seed `cpo.py` l.65-103, docs/seed-code-facts.md §1).
 //!
 //! Parameters, flattened, are the network's ([`Mlp::flat`]) followed by the two log-stds.
 //! The Fisher information of a Gaussian with fixed covariance is exact and closed form:

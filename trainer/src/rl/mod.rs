@@ -18,4 +18,5 @@ pub mod gaussian;
 pub mod learner;
 pub mod rollout;
 pub mod run;
+pub mod settings;
 pub mod value;

@@ -1,12 +1,13 @@
 //! Sampling one iteration's batch: environments in lockstep groups, one network forward pass
 //! per step for each group, Gaussian actions sent unclipped (the simulated base clamps them, as
-//! Stage does; facts §2, §10.6).
+//! Stage does; docs/seed-code-facts.md §2, §10.6).
 //!
 //! Determinism: environment k of iteration i draws its episodes and its action noise from
 //! streams seeded by (iteration seed, k), and the batch is concatenated in environment order,
 //! so a batch depends on neither the thread count nor scheduling. Each environment stops after
 //! the episode that crosses its share of the step budget, so no episode is cut (the seed ends
-//! an iteration the same way, after the episode crossing 60,000 steps; facts §3).
+//! an iteration the same way, after the episode crossing 60,000 steps;
+//! docs/seed-code-facts.md §3).
 
 use super::gaussian::GaussianPolicy;
 use crate::sim::batch::{BatchError, env_seed};

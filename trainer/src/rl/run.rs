@@ -18,6 +18,7 @@ use policy_core::weights::{Activation as FileActivation, Model, NumericKind};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Columns of `metrics.csv`.
@@ -46,7 +47,7 @@ pub struct Run {
 /// The initial policy: He-initialised (the seed's RL from scratch, with its RL action ranges),
 /// or the network of `init`, an exported f32 weights file (`trainer il`) or a checkpoint,
 /// keeping that network's action ranges. The log-std always starts at the configured initial
-/// std: the seed does not save it, so a jump-start resets it (facts §10.10).
+/// std: the seed does not save it, so a jump-start resets it (docs/seed-code-facts.md §10.10).
 pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(GaussianPolicy, String), Error> {
     let (observation, hidden) = architecture(config);
     let log_std = config.initial_std.map(f64::ln);
@@ -96,6 +97,18 @@ pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(Gaussia
         .into());
     }
     Ok((GaussianPolicy { net, log_std, actions }, name))
+}
+
+/// How [`Run::train`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// Every iteration of the configuration is done.
+    Finished,
+    /// Stopped on request after this many iterations, with a checkpoint of them.
+    Stopped {
+        /// Iterations done.
+        iteration: usize,
+    },
 }
 
 /// The training worlds of a configuration.
@@ -160,9 +173,10 @@ impl Run {
     }
 
     /// Runs iterations until `config.iterations` are done, writing a CSV row per iteration and
-    /// a checkpoint every `checkpoint_every` iterations and at the end. A progress bar with an
+    /// a checkpoint every `checkpoint_every` iterations and at the end, or until `stop` is set:
+    /// then it ends after the current iteration, with a checkpoint. A progress bar with an
     /// ETA goes to a terminal; otherwise one line per iteration goes to stderr.
-    pub fn train(&mut self) -> Result<(), Error> {
+    pub fn train(&mut self, stop: &AtomicBool) -> Result<Progress, Error> {
         let total = self.learner.config.iterations;
         let bar = if std::io::stderr().is_terminal() {
             indicatif::ProgressBar::new(total as u64)
@@ -200,12 +214,18 @@ impl Run {
             bar.set_message(summary);
             bar.set_position(self.iteration as u64);
             let every = self.learner.config.checkpoint_every.max(1);
-            if self.iteration.is_multiple_of(every) || self.iteration == total {
+            let stopping = stop.load(Ordering::Relaxed);
+            if self.iteration.is_multiple_of(every) || self.iteration == total || stopping {
                 self.checkpoint().save(&self.dir.join(CHECKPOINT))?;
+            }
+            if stopping && self.iteration < total {
+                bar.abandon();
+                eprintln!("stopped after iteration {} with a checkpoint", self.iteration);
+                return Ok(Progress::Stopped { iteration: self.iteration });
             }
         }
         bar.finish();
-        Ok(())
+        Ok(Progress::Finished)
     }
 }
 

@@ -1,6 +1,6 @@
 //! The reward value function V(s) and its fit: one trust-region natural-gradient step of
 //! least-squares regression on Monte-Carlo returns per iteration (seed `cpo.py` l.300-455,
-//! the rllab "GaussianMLPBaseline with a trust region" style; facts §3).
+//! the rllab "GaussianMLPBaseline with a trust region" style; docs/seed-code-facts.md §3).
 //!
 //! The regression is read as a Gaussian model N(V(s), sigma^2) with sigma^2 the current mean
 //! squared error; the step keeps KL(N(V_old, sigma^2) || N(V_new, sigma^2)) =

@@ -91,6 +91,17 @@ wait_job() {
     return 1
 }
 
+# Waits until the one task of sweep $1 has a checkpoint of 2 or more iterations.
+wait_iteration() {
+    for _ in $(seq 300); do
+        iteration=$("$trainer" sweep status "$1" | awk '{print $2}')
+        [ "$iteration" != "-" ] && [ "$iteration" -ge 2 ] && return 0
+        sleep 1
+    done
+    echo "FAIL: no checkpoint of 2 iterations in $1 after 300 s"
+    return 1
+}
+
 budget=(--iterations 3 --steps 2000 --il-steps 200 --cpus-per-task 1 --mem 1G --time 00:10:00 --max-running 2)
 
 echo "-- a sweep of 2 recipes x 2 seeds as one array job"
@@ -107,11 +118,7 @@ long=(--recipes CPO123 --seeds 3 --iterations 8 --steps 2000 --il-steps 200 --se
 "$trainer" sweep plan "${long[@]}" --cpus-per-task 2 --mem 1G --time 00:10:00 --out "$work/cut"
 "$trainer" sweep plan "${long[@]}" --out "$work/whole"
 job=$(sbatch --parsable "$work/cut/sweep.sbatch")
-for _ in $(seq 300); do
-    iteration=$("$trainer" sweep status "$work/cut" | awk '{print $2}')
-    [ "$iteration" != "-" ] && [ "$iteration" -ge 2 ] && break
-    sleep 1
-done
+wait_iteration "$work/cut"
 # scancel sends SIGTERM to the job's processes: the trainer ends its iteration with a
 # checkpoint, and the batch script waits for it.
 scancel "$job"
@@ -132,11 +139,7 @@ echo "resumed from iteration $stopped_at of 8: metrics and policy identical to t
 echo "-- the time-limit warning (--signal=B:USR1): a clean checkpoint, then a requeue that resumes"
 "$trainer" sweep plan "${long[@]}" --cpus-per-task 2 --mem 1G --time 00:10:00 --out "$work/warned"
 job=$(sbatch --parsable "$work/warned/sweep.sbatch")
-for _ in $(seq 300); do
-    iteration=$("$trainer" sweep status "$work/warned" | awk '{print $2}')
-    [ "$iteration" != "-" ] && [ "$iteration" -ge 2 ] && break
-    sleep 1
-done
+wait_iteration "$work/warned"
 scancel --batch --signal=USR1 "$job"
 wait_job "$job" 600
 "$trainer" sweep status "$work/warned" | tee "$work/warned-status.txt"

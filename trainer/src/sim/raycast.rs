@@ -158,17 +158,34 @@ impl Lane {
         if jump < -1.0 {
             return Some(self.t);
         }
-        let step = if jump >= MIN_JUMP {
-            jump
+        if jump >= MIN_JUMP {
+            return self.step(jump, limit);
+        }
+        // Exit of the current cell along the ray.
+        let (fi, fj) = (i as f64, j as f64);
+        let tx = if self.dx > 0.0 { (fi + 1.0 - self.x) * self.inv_dx } else { (fi - self.x) * self.inv_dx };
+        let ty = if self.dy > 0.0 { (fj + 1.0 - self.y) * self.inv_dy } else { (fj - self.y) * self.inv_dy };
+        // 0 x inf is NaN: a ray with no x (y) motion, lying on an x (y) boundary, never
+        // crosses it.
+        let distance = |t: f64| if t.is_nan() { f64::INFINITY } else { t.abs() };
+        let (ax, ay) = (distance(tx), distance(ty));
+        let crosses_x = ax <= ay;
+        let done = self.step(ax.min(ay) + BOUNDARY_NUDGE, limit);
+        // Make sure the ray has left its cell. Along a direction within about 1e-4 rad of an
+        // axis, the nudge's move across the boundary is below the coordinate's rounding
+        // (1e-9 x 1e-5 < half an ulp of 500), and a ray going the negative way would stay on
+        // the boundary of its cell for ever.
+        if crosses_x {
+            self.x = if self.dx > 0.0 { self.x.max(fi + 1.0) } else { self.x.min(fi.next_down()) };
         } else {
-            // Exit of the current cell along the ray.
-            let (fi, fj) = (i as f64, j as f64);
-            let tx =
-                if self.dx > 0.0 { (fi + 1.0 - self.x) * self.inv_dx } else { (fi - self.x) * self.inv_dx };
-            let ty =
-                if self.dy > 0.0 { (fj + 1.0 - self.y) * self.inv_dy } else { (fj - self.y) * self.inv_dy };
-            tx.abs().min(ty.abs()) + BOUNDARY_NUDGE
-        };
+            self.y = if self.dy > 0.0 { self.y.max(fj + 1.0) } else { self.y.min(fj.next_down()) };
+        }
+        done
+    }
+
+    /// Moves `step` along the ray; `Some(INFINITY)` once past `limit`.
+    #[inline(always)]
+    fn step(&mut self, step: f64, limit: f64) -> Option<f64> {
         self.t += step;
         if self.t >= limit {
             return Some(f64::INFINITY);
@@ -268,6 +285,22 @@ impl LaserSpec {
 mod tests {
     use super::*;
     use crate::sim::grid::Cell;
+
+    #[test]
+    fn a_ray_almost_along_an_axis_leaves_a_boundary_it_starts_on() {
+        // Exact traversal everywhere (jump 0), a blocked row at y in [50, 51). The ray starts on
+        // the boundary x = 300 going up and very slightly left: the nudge alone would leave x
+        // at 300.0 (its move, 1e-15, is below half an ulp of 300) and the ray stuck there.
+        let stride = 400;
+        let mut table = vec![0.0f32; stride * 60];
+        table[50 * stride..51 * stride].fill(-2.0);
+        let dx: f64 = -1e-6;
+        let dy = (1.0 - dx * dx).sqrt();
+        let mut lane = Lane::new(300.0, 10.5, dx, dy);
+        let hit = (0..10_000).find_map(|_| lane.advance(&table, stride, 1e3)).expect("the ray never arrived");
+        // Exact: the row's face at y = 50, 39.5 / dy along the ray.
+        assert!((hit - 39.5 / dy).abs() < 1e-6, "{hit}");
+    }
 
     #[test]
     fn a_window_of_beams_reads_what_the_full_scan_reads_there() {

@@ -41,6 +41,12 @@ pub enum ImportError {
     Graph(graphdef::GraphError),
     /// The GraphDef lacks a tensor of the network.
     MissingTensor(String),
+    /// The network does not end in the two outputs of a policy (v, omega); a seed critic,
+    /// `weights_critic*.p`, ends in one.
+    NotAPolicy {
+        /// Outputs found.
+        outputs: usize,
+    },
     /// The network does not fit a weights file.
     Export(ExportError),
 }
@@ -52,6 +58,10 @@ impl std::fmt::Display for ImportError {
             ImportError::Actor(e) => write!(f, "{e}"),
             ImportError::Graph(e) => write!(f, "{e}"),
             ImportError::MissingTensor(name) => write!(f, "the graph has no float Const `{name}`"),
+            ImportError::NotAPolicy { outputs } => write!(
+                f,
+                "the network has {outputs} output(s), a policy has 2 (v, omega): a critic (weights_critic*.p) is not a policy"
+            ),
             ImportError::Export(e) => write!(f, "{e}"),
         }
     }
@@ -77,6 +87,10 @@ fn weights_file(
     actions: [ActionRange; 2],
     source: Source<'_>,
 ) -> Result<Vec<u8>, ImportError> {
+    let outputs = params.layers.last().map_or(0, |l| l.bias.len());
+    if outputs != 2 {
+        return Err(ImportError::NotAPolicy { outputs });
+    }
     let spec = ExportSpec {
         numeric: NumericKind::F32,
         hidden_activation: Activation::Tanh,
@@ -127,4 +141,30 @@ pub fn il_graph_params(graph: &[u8]) -> Result<MlpParams, ImportError> {
 /// The f32 weights file of a frozen seed IL graph.
 pub fn il_graph_weights(graph: &[u8], source: Source<'_>) -> Result<Vec<u8>, ImportError> {
     weights_file(&il_graph_params(graph)?, SEED_IL_ACTIONS, source)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use graphdef::tests::const_node;
+
+    #[test]
+    fn a_network_without_two_outputs_is_not_a_policy() {
+        // The IL graph's layout with one output, as a seed critic (weights_critic*.p) has.
+        let mut graph = Vec::new();
+        for (name, shape) in [
+            ("Actor/Weights/h1", [38, 5].as_slice()),
+            ("Actor/Weights/h2", &[5, 4]),
+            ("Actor/Weights/h3", &[4, 3]),
+            ("Actor/Weights/out", &[3, 1]),
+            ("Actor/Biases/b1", &[5]),
+            ("Actor/Biases/b2", &[4]),
+            ("Actor/Biases/b3", &[3]),
+            ("Actor/Biases/out", &[1]),
+        ] {
+            graph.extend(const_node(name, shape, &vec![0.1; shape.iter().product()]));
+        }
+        let source = Source { name: "critic", recipe: "test", iterations: 0, git_commit: "unknown" };
+        assert!(matches!(il_graph_weights(&graph, source), Err(ImportError::NotAPolicy { outputs: 1 })));
+    }
 }

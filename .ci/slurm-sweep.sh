@@ -162,4 +162,7 @@ printf 'garbage' >"$work/sweep/tasks/000-CPO123-s1/rl/checkpoint.bin"
 awk '$1 == 0 && $3 == "failed"' "$work/status.txt" | grep -q checkpoint.bin
 [ "$(awk '$3 == "done"' "$work/status.txt" | wc -l)" = 3 ]
 "$trainer" sweep collect "$work/sweep" --episodes 2 | grep -q "Task 0 left out"
+stop_daemons
+sleep 2
+rm -rf "$work"  # kept when a check fails, for its logs
 echo "Slurm sweep stage passed"

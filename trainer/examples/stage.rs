@@ -17,14 +17,14 @@
 //! `{"MAP": ["success" | "timeout" | "crash", ...]}`. With TRACE_PAIR `MAP:K` it also writes
 //! that episode step by step (pose, command, stall) as JSON lines.
 
+use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
-use policy_core::{Policy, Target};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
 use trainer::maps::resolve_map;
-use trainer::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE};
+use trainer::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE, target_in_robot_frame};
 use trainer::sim::pairs;
 use trainer::sim::robot::STAGE_UPDATES;
 use trainer::sim::world::World;
@@ -176,9 +176,7 @@ fn episodes(args: &[String]) {
             let mut outcome = "timeout";
             for _ in 0..EVALUATION_TIMEOUT {
                 let [x, y, heading, _] = state;
-                let (dx, dy) = (pair.target[0] - x, pair.target[1] - y);
-                let (s, c) = heading.sin_cos();
-                let target = Target { x: (c * dx + s * dy) as f32, y: (-s * dx + c * dy) as f32 };
+                let target = target_in_robot_frame([x, y, heading], pair.target);
                 let scan: Vec<f32> = stage.scan().iter().map(|&r| r as f32).collect();
                 let (v, w) = match policy.step(&scan, target, &mut ws) {
                     Ok((a, _)) => (f64::from(a.v), f64::from(a.omega)),

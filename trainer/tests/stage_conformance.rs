@@ -158,9 +158,7 @@ fn the_default_policy_commands_what_it_commanded_in_stage() {
     let mut close = 0;
     for (pose, [v, w], _, _) in &steps {
         laser.scan(world.caster(), *pose, &mut ranges);
-        let (dx, dy) = (target[0] - pose[0], target[1] - pose[1]);
-        let (s, c) = pose[2].sin_cos();
-        let relative = policy_core::Target { x: (c * dx + s * dy) as f32, y: (-s * dx + c * dy) as f32 };
+        let relative = trainer::sim::env::target_in_robot_frame(*pose, target);
         let (action, _) = policy.step(&ranges, relative, &mut ws).unwrap();
         close +=
             usize::from((f64::from(action.v) - v).abs() < 0.05 && (f64::from(action.omega) - w).abs() < 0.05);

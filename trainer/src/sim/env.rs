@@ -96,6 +96,14 @@ impl EpisodeConfig {
     }
 }
 
+/// `target` (map frame) relative to a robot at `pose`: x forward, y left, as the policy reads it.
+pub fn target_in_robot_frame(pose: Pose, target: [f64; 2]) -> Target {
+    let [x, y, heading] = pose;
+    let (dx, dy) = (target[0] - x, target[1] - y);
+    let (s, c) = heading.sin_cos();
+    Target { x: (c * dx + s * dy) as f32, y: (-s * dx + c * dy) as f32 }
+}
+
 /// How an episode stands after a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Outcome {
@@ -231,10 +239,7 @@ impl Env {
 
     /// The target in the robot frame (x forward, y left).
     pub fn relative_target(&self) -> Target {
-        let [x, y, heading] = self.pose;
-        let (dx, dy) = (self.target[0] - x, self.target[1] - y);
-        let (s, c) = heading.sin_cos();
-        Target { x: (c * dx + s * dy) as f32, y: (-s * dx + c * dy) as f32 }
+        target_in_robot_frame(self.pose, self.target)
     }
 
     /// Casts the current scan (with the configured noise) and returns it.

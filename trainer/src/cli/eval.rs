@@ -20,7 +20,8 @@ pub struct EvalArgs {
     /// `trainer rl` checkpoint (its mean action, through its f32 export).
     #[arg(long)]
     pub policy: PathBuf,
-    /// Maps: built-in names or map_server YAML files, comma-separated.
+    /// Maps: built-in names, generated maps (`FAMILY-SEED`), map_server YAML files, or
+    /// `validation` for the 20 building validation maps; comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
     pub maps: Vec<String>,
     /// Episodes per map: the first N of the map's fixed evaluation pairs.
@@ -95,7 +96,8 @@ fn map_pairs(
 
 /// Evaluates and prints.
 pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
-    if args.pairs.is_some() && args.maps.len() != 1 {
+    let maps = crate::maps::validation::expand(&args.maps);
+    if args.pairs.is_some() && maps.len() != 1 {
         return Err("--pairs needs exactly one map in --maps".into());
     }
     let bytes = std::fs::read(&args.policy).map_err(|e| format!("{}: {e}", args.policy.display()))?;
@@ -109,7 +111,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
     let mut report = EvalReport::default();
     let mut all: Vec<Evaluated> = Vec::new();
-    for name in &args.maps {
+    for name in &maps {
         let world = world(name)?;
         let pairs = map_pairs(name, &world, args.pairs.as_deref())?;
         let episodes =
@@ -128,7 +130,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
         for (name, r) in report.maps.iter().chain([(&"overall".to_string(), &report.overall)]) {
             println!(
-                "{name:>10}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}",
+                "{name:>14}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}",
                 r.episodes,
                 100.0 * r.success,
                 100.0 * r.timeout,

@@ -3,7 +3,7 @@
 use super::world;
 use crate::bench::{bench_learn, bench_sim};
 use crate::rl::config::RlConfig;
-use crate::sim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, generate, to_json_lines};
+use crate::sim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, building_pairs, generate, to_json_lines};
 use crate::sim::raycast::LaserSpec;
 use std::path::PathBuf;
 
@@ -163,15 +163,32 @@ pub struct PairsArgs {
     /// Seed.
     #[arg(long, default_value_t = EVALUATION_SEED)]
     pub seed: u64,
+    /// How pairs are drawn: `uniform` (the seed's episode sampler: 0.3 m clearance, start and
+    /// target in one region) or `building` (0.35 m clearance, both in the largest region, at
+    /// least 1 m apart: the building validation sets' rule).
+    #[arg(long, value_enum, default_value = "uniform")]
+    pub rule: PairRule,
     /// Output file (JSON lines {"start": [x, y, theta], "target": [x, y]}).
     #[arg(long)]
     pub out: PathBuf,
 }
 
+/// `trainer pairs --rule`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum PairRule {
+    /// The seed's episode sampler.
+    Uniform,
+    /// The building validation rule.
+    Building,
+}
+
 /// Writes evaluation pairs.
 pub fn pairs(args: &PairsArgs) -> Result<(), Box<dyn std::error::Error>> {
     let world = world(&args.map)?;
-    let pairs = generate(&world, args.count, args.seed)?;
+    let pairs = match args.rule {
+        PairRule::Uniform => generate(&world, args.count, args.seed)?,
+        PairRule::Building => building_pairs(&world, args.count, args.seed)?,
+    };
     std::fs::write(&args.out, to_json_lines(&pairs))?;
     eprintln!("wrote {} pairs on {} to {}", pairs.len(), world.name(), args.out.display());
     Ok(())

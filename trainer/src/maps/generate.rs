@@ -11,9 +11,9 @@
 //! - `maze`: a perfect maze (randomised depth-first search) on a lattice of 1.6-2.5 m cells,
 //!   with some extra walls removed to make loops.
 
-use super::Map;
 use super::connectivity::{DiscStencil, collision_mask};
 use super::draw::{Shape, border, cells_in, fill};
+use super::{Map, buildings, slam};
 use crate::sim::{Cell, Grid};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -37,29 +37,73 @@ pub enum Family {
     Clutter,
     /// A maze of corridors.
     Maze,
+    /// A home of rooms and doorways, with furniture, as a SLAM map shows it.
+    House,
+    /// A shop: shelving islands, wall shelves, counters, a back room; as a SLAM map.
+    Shop,
+    /// A warehouse: pallet racks and narrow aisles, a loading area; as a SLAM map.
+    Warehouse,
+    /// An open industrial hall with thin pillars and machines; as a SLAM map.
+    Hall,
 }
 
 impl Family {
+    /// Every family.
+    pub const ALL: [Family; 7] = [
+        Family::Rooms,
+        Family::Clutter,
+        Family::Maze,
+        Family::House,
+        Family::Shop,
+        Family::Warehouse,
+        Family::Hall,
+    ];
+
     /// The family's name, as on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Family::Rooms => "rooms",
             Family::Clutter => "clutter",
             Family::Maze => "maze",
+            Family::House => "house",
+            Family::Shop => "shop",
+            Family::Warehouse => "warehouse",
+            Family::Hall => "hall",
         }
+    }
+
+    /// The family called `name`.
+    pub fn named(name: &str) -> Option<Family> {
+        Family::ALL.into_iter().find(|f| f.name() == name)
     }
 }
 
-/// The map of `family` for `seed`, named `<family>-<seed>`: 10 m x 10 m at 5 cm, spanning
-/// [-5, 5] in x and y, closed by outer walls.
+/// The map of `family` for `seed`, named `<family>-<seed>`, at 5 cm. Rooms, clutter and maze
+/// are 10 m x 10 m, spanning [-5, 5] in x and y, closed by outer walls; the building families
+/// ([`super::buildings`]) are 10-32 m buildings centred on the origin in unknown space, with
+/// SLAM artefacts ([`super::slam`]).
 pub fn generate(family: Family, seed: u64) -> Map {
     let mut dice = Dice::new(seed, family as u64);
-    let mut grid = Grid::free((SIDE / RESOLUTION) as usize, (SIDE / RESOLUTION) as usize, RESOLUTION, ORIGIN);
-    border(&mut grid, BORDER);
+    let square = || {
+        let mut grid =
+            Grid::free((SIDE / RESOLUTION) as usize, (SIDE / RESOLUTION) as usize, RESOLUTION, ORIGIN);
+        border(&mut grid, BORDER);
+        grid
+    };
+    let building = |draw: fn(&mut Dice) -> Grid, dice: &mut Dice| {
+        let mut grid = draw(dice);
+        let artefacts = slam::Artefacts::draw(dice);
+        slam::apply(&mut grid, &artefacts, dice);
+        grid
+    };
     let grid = match family {
-        Family::Rooms => rooms(grid, &mut dice),
-        Family::Clutter => clutter(grid, &mut dice),
-        Family::Maze => maze(grid, &mut dice),
+        Family::Rooms => rooms(square(), &mut dice),
+        Family::Clutter => clutter(square(), &mut dice),
+        Family::Maze => maze(square(), &mut dice),
+        Family::House => building(buildings::house, &mut dice),
+        Family::Shop => building(buildings::shop, &mut dice),
+        Family::Warehouse => building(buildings::warehouse, &mut dice),
+        Family::Hall => building(buildings::hall, &mut dice),
     };
     Map::from_grid(format!("{}-{seed}", family.name()), grid)
 }
@@ -199,58 +243,78 @@ fn clutter(grid: Grid, dice: &mut Dice) -> Grid {
 
 /// An axis-aligned rectangle of the map, metres.
 #[derive(Clone, Copy, Debug)]
-struct Area {
-    min: [f64; 2],
-    max: [f64; 2],
+pub(crate) struct Area {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
 }
 
 impl Area {
-    fn size(&self, axis: usize) -> f64 {
+    pub(crate) fn size(&self, axis: usize) -> f64 {
         self.max[axis] - self.min[axis]
     }
 
-    fn overlaps(&self, other: &Area) -> bool {
+    pub(crate) fn overlaps(&self, other: &Area) -> bool {
         (0..2).all(|a| self.min[a] < other.max[a] && other.min[a] < self.max[a])
     }
 }
 
-fn rooms(mut grid: Grid, dice: &mut Dice) -> Grid {
-    const WALL: f64 = 0.1;
-    const MIN_ROOM: f64 = 2.2;
-    const MAX_ROOM: f64 = 4.5;
-    let inner = Area { min: [ORIGIN[0] + BORDER, ORIGIN[1] + BORDER], max: [-ORIGIN[0] - BORDER; 2] };
+/// How [`partition`] divides a floor into rooms.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RoomRules {
+    /// Wall thickness, metres.
+    pub wall: f64,
+    /// No room narrower than this, metres.
+    pub min_room: f64,
+    /// A room longer than this is always divided further, metres.
+    pub max_room: f64,
+    /// Probability that a room which may stay whole does.
+    pub keep: f64,
+    /// Door width range, metres.
+    pub door: [f64; 2],
+}
+
+/// Rooms and the surroundings of their doors (0.6 m around each door, where nothing may be
+/// placed).
+pub(crate) struct Partition {
+    pub rooms: Vec<Area>,
+    pub door_zones: Vec<Area>,
+}
+
+/// Divides `inner` into rooms (binary space partition): each dividing wall gets one door, so
+/// the rooms form a tree, and no later wall crosses a door's surroundings.
+pub(crate) fn partition(grid: &mut Grid, inner: Area, rules: &RoomRules, dice: &mut Dice) -> Partition {
+    let RoomRules { wall: thickness, min_room, max_room, keep, door: [narrowest, widest] } = *rules;
     let mut pending = vec![inner];
     let mut rooms = Vec::new();
-    // The surroundings of every door: no later wall may cross them.
     let mut door_zones: Vec<Area> = Vec::new();
     while let Some(area) = pending.pop() {
         // Cut across the longer side: always when the room is too big, sometimes otherwise.
         let axis = if area.size(0) >= area.size(1) { 0 } else { 1 };
         let long = area.size(axis);
-        let splittable = long >= 2.0 * MIN_ROOM + WALL;
-        if !splittable || (long <= MAX_ROOM && dice.chance(0.4)) {
+        let splittable = long >= 2.0 * min_room + thickness;
+        if !splittable || (long <= max_room && dice.chance(keep)) {
             rooms.push(area);
             continue;
         }
         let other = 1 - axis;
         let split = (0..20).find_map(|_| {
-            let at = dice.uniform(area.min[axis] + MIN_ROOM, area.max[axis] - MIN_ROOM);
+            let at = dice.uniform(area.min[axis] + min_room, area.max[axis] - min_room);
             let mut wall = area;
-            wall.min[axis] = at - WALL / 2.0;
-            wall.max[axis] = at + WALL / 2.0;
+            wall.min[axis] = at - thickness / 2.0;
+            wall.max[axis] = at + thickness / 2.0;
             (!door_zones.iter().any(|zone| zone.overlaps(&wall))).then_some((at, wall))
         });
         let Some((at, wall)) = split else {
             rooms.push(area);
             continue;
         };
-        fill(&mut grid, &Shape::aabb(wall.min, wall.max), Cell::Occupied);
-        let width = dice.uniform(0.9, 1.3);
+        fill(grid, &Shape::aabb(wall.min, wall.max), Cell::Occupied);
+        let width = dice.uniform(narrowest, widest);
         let start = dice.uniform(area.min[other] + 0.3, area.max[other] - 0.3 - width);
         let mut door = wall;
         door.min[other] = start;
         door.max[other] = start + width;
-        fill(&mut grid, &Shape::aabb(door.min, door.max), Cell::Free);
+        fill(grid, &Shape::aabb(door.min, door.max), Cell::Free);
         let mut zone = door;
         for a in 0..2 {
             zone.min[a] -= 0.6;
@@ -258,10 +322,17 @@ fn rooms(mut grid: Grid, dice: &mut Dice) -> Grid {
         }
         door_zones.push(zone);
         let (mut low, mut high) = (area, area);
-        low.max[axis] = at - WALL / 2.0;
-        high.min[axis] = at + WALL / 2.0;
+        low.max[axis] = at - thickness / 2.0;
+        high.min[axis] = at + thickness / 2.0;
         pending.extend([low, high]);
     }
+    Partition { rooms, door_zones }
+}
+
+fn rooms(mut grid: Grid, dice: &mut Dice) -> Grid {
+    let inner = Area { min: [ORIGIN[0] + BORDER, ORIGIN[1] + BORDER], max: [-ORIGIN[0] - BORDER; 2] };
+    let rules = RoomRules { wall: 0.1, min_room: 2.2, max_room: 4.5, keep: 0.4, door: [0.9, 1.3] };
+    let Partition { rooms, door_zones } = partition(&mut grid, inner, &rules, dice);
     let mut placer = Placer::new(grid, 0.8);
     for zone in &door_zones {
         placer.forbid(&Shape::aabb(zone.min, zone.max));

@@ -3,6 +3,7 @@
 //! Everywhere a map is asked for by the user (`MAP` on the command line), it is a built-in
 //! name or the path of a map_server YAML file: [`resolve_map`].
 
+mod buildings;
 pub mod builtin;
 pub mod cli;
 pub mod connectivity;
@@ -18,7 +19,9 @@ pub mod occupancy;
 pub mod render;
 pub mod save;
 mod seed_world;
+mod slam;
 pub mod stage_floorplan;
+pub mod validation;
 mod yaml;
 
 pub use error::MapError;
@@ -48,16 +51,14 @@ impl Map {
 }
 
 /// A built-in map by name, a generated map by its name `FAMILY-SEED` (`rooms-3`, `maze-12`,
-/// `clutter-7`: what `maps generate` names it), otherwise the map_server YAML file at that
+/// `house-9001`: what `maps generate` names it), otherwise the map_server YAML file at that
 /// path.
 pub fn resolve_map(name_or_path: &str) -> Result<Map, MapError> {
     if let Some(builtin) = builtin::find(name_or_path) {
         return builtin.load();
     }
     if let Some((family, seed)) = name_or_path.rsplit_once('-') {
-        let family = [generate::Family::Rooms, generate::Family::Clutter, generate::Family::Maze]
-            .into_iter()
-            .find(|f| f.name() == family);
+        let family = generate::Family::named(family);
         if let (Some(family), Ok(seed)) = (family, seed.parse::<u64>()) {
             return Ok(generate::generate(family, seed));
         }

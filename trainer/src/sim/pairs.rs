@@ -56,10 +56,31 @@ pub fn generate(world: &World, count: usize, seed: u64) -> Result<Vec<Pair>, Spa
     (0..count).map(|_| world.draw_pair(&mut rng).map(|(start, target)| Pair { start, target })).collect()
 }
 
+/// Clearance of the building validation pairs: the rule of the project's independent
+/// real-building evaluation (issue 12), which draws its pairs with 0.35 m of clearance.
+pub const BUILDING_CLEARANCE: f64 = 0.35;
+/// Least distance between start and target of a building validation pair, metres (same rule).
+pub const BUILDING_MIN_DISTANCE: f64 = 1.0;
+/// Pairs per map in the shipped building validation sets (as the real-building evaluation).
+pub const BUILDING_PAIRS: usize = 20;
+
+/// `count` pairs drawn on `world` from `seed` by the building rule: start and target uniform
+/// over the largest region with [`BUILDING_CLEARANCE`], at least [`BUILDING_MIN_DISTANCE`]
+/// apart, so that in a large building most targets lie far away and out of sight.
+pub fn building_pairs(world: &World, count: usize, seed: u64) -> Result<Vec<Pair>, SpawnError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let pairs = world.pairs_in_largest_region(count, BUILDING_CLEARANCE, BUILDING_MIN_DISTANCE, &mut rng)?;
+    Ok(pairs.into_iter().map(|(start, target)| Pair { start, target }).collect())
+}
+
 /// The evaluation pairs of map `name`: the shipped set `maps/pairs/NAME.jsonl` for a built-in
-/// map, otherwise `EVALUATION_PAIRS` drawn on `world` with `EVALUATION_SEED`.
+/// map or a building validation map ([`crate::maps::validation`]; for those the file must be
+/// there), otherwise `EVALUATION_PAIRS` drawn on `world` with `EVALUATION_SEED`.
 pub fn evaluation_set(name: &str, world: &World) -> Result<Vec<Pair>, Box<dyn std::error::Error>> {
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs").join(format!("{name}.jsonl"));
+    if crate::maps::validation::is_validation(name) {
+        return Ok(read(&shipped)?);
+    }
     if crate::maps::builtin::find(name).is_some() && shipped.exists() {
         Ok(read(&shipped)?)
     } else {

@@ -50,12 +50,13 @@ struct SpawnRegions {
 }
 
 impl SpawnRegions {
-    fn new(caster: &RayCaster) -> Self {
+    /// The cells every point of which is at least `clearance` from obstacles.
+    fn new(caster: &RayCaster, clearance: f64) -> Self {
         let grid = caster.grid();
         let (w, h) = (grid.width(), grid.height());
-        // A point anywhere in the cell keeps SPAWN_CLEARANCE - res·sqrt(2)/2 > robot radius.
+        // A point anywhere in the cell keeps clearance - res·sqrt(2)/2 from obstacles.
         let half_diagonal = grid.resolution() * std::f64::consts::FRAC_1_SQRT_2;
-        let ok = |i: i64, j: i64| f64::from(caster.field().at(i, j)) - half_diagonal >= SPAWN_CLEARANCE;
+        let ok = |i: i64, j: i64| f64::from(caster.field().at(i, j)) - half_diagonal >= clearance;
         let mut index = vec![usize::MAX; w * h];
         let mut cells = Vec::new();
         for j in 0..h as i64 {
@@ -111,7 +112,7 @@ impl World {
     pub fn new(name: impl Into<String>, grid: Grid) -> Self {
         let navigation = CoarseMask::seed(&grid);
         let caster = RayCaster::new(grid);
-        let spawn = SpawnRegions::new(&caster);
+        let spawn = SpawnRegions::new(&caster, SPAWN_CLEARANCE);
         World { name: name.into(), caster, navigation, spawn }
     }
 
@@ -168,6 +169,38 @@ impl World {
             }
         }
         Err(SpawnError::NoValidPair { map: self.name.clone() })
+    }
+
+    /// `count` start poses and targets for evaluation in buildings: both uniform over the
+    /// largest connected region of points `clearance` from obstacles, at least `min_distance`
+    /// apart, the heading uniform in [-pi, pi).
+    pub fn pairs_in_largest_region(
+        &self,
+        count: usize,
+        clearance: f64,
+        min_distance: f64,
+        rng: &mut impl Rng,
+    ) -> Result<Vec<(Pose, [f64; 2])>, SpawnError> {
+        let regions = SpawnRegions::new(&self.caster, clearance);
+        let no_pair = || SpawnError::NoValidPair { map: self.name.clone() };
+        let largest =
+            regions.regions.iter().max_by_key(|r| r.len()).filter(|r| r.len() >= 2).ok_or_else(no_pair)?;
+        let res = self.grid().resolution();
+        let [ox, oy] = self.grid().origin();
+        let point = |rng: &mut dyn rand::Rng| {
+            let (i, j) = regions.cells[largest[rng.random_range(0..largest.len())]];
+            [ox + (i as f64 + rng.random::<f64>()) * res, oy + (j as f64 + rng.random::<f64>()) * res]
+        };
+        let mut pairs = Vec::with_capacity(count);
+        for _ in 0..count {
+            let pair = (0..MAX_DRAWS).find_map(|_| {
+                let (start, target) = (point(rng), point(rng));
+                let far = (start[0] - target[0]).hypot(start[1] - target[1]) >= min_distance;
+                far.then(|| ([start[0], start[1], rng.random_range(-PI..PI)], target))
+            });
+            pairs.push(pair.ok_or_else(no_pair)?);
+        }
+        Ok(pairs)
     }
 
     /// Whether a point lies in a spawn cell.

@@ -10,7 +10,7 @@ use crate::expert::Expert;
 use crate::maps::episodes::{EpisodeTrace, Outcome as TraceOutcome};
 use crate::sim::env::{Env, EpisodeConfig, Outcome};
 use crate::sim::pairs::Pair;
-use crate::sim::robot::PERIOD;
+use crate::sim::robot::{PERIOD, Pose};
 use crate::sim::world::World;
 use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
@@ -58,11 +58,29 @@ pub struct Evaluated {
     pub trace: EpisodeTrace,
 }
 
+/// One evaluated episode as it ran: the pose before each step and the command of that step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeRun {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// The pose at the start and after every step (one more than `commands`).
+    pub poses: Vec<Pose>,
+    /// (v, omega) of every step.
+    pub commands: Vec<(f64, f64)>,
+}
+
+impl EpisodeRun {
+    /// The robot centre at the start and after every step.
+    pub fn path(&self) -> Vec<[f64; 2]> {
+        self.poses.iter().map(|p| [p[0], p[1]]).collect()
+    }
+}
+
 /// Runs the policy (deterministic action: the mean) from a pair until the episode ends.
-pub fn run_policy(policy: &Policy<'_>, env: &mut Env, pair: Pair) -> (Outcome, Vec<[f64; 2]>) {
+pub fn run_policy(policy: &Policy<'_>, env: &mut Env, pair: Pair) -> EpisodeRun {
     env.reset_to(env.world_index(), pair.start, pair.target);
     let mut ws = DefaultWorkspace::new();
-    let mut path = vec![[pair.start[0], pair.start[1]]];
+    let mut run = EpisodeRun { outcome: Outcome::Running, poses: vec![pair.start], commands: Vec::new() };
     loop {
         let target = env.relative_target();
         let (v, w) = match policy.step(env.scan(), target, &mut ws) {
@@ -71,14 +89,16 @@ pub fn run_policy(policy: &Policy<'_>, env: &mut Env, pair: Pair) -> (Outcome, V
             Err(_) => (0.0, 0.0),
         };
         let t = env.step(v, w);
-        path.push([env.pose()[0], env.pose()[1]]);
+        run.commands.push((v, w));
+        run.poses.push(env.pose());
         if t.done() {
-            return (t.outcome, path);
+            run.outcome = t.outcome;
+            return run;
         }
     }
 }
 
-fn trace_outcome(outcome: Outcome) -> TraceOutcome {
+pub(crate) fn trace_outcome(outcome: Outcome) -> TraceOutcome {
     match outcome {
         Outcome::Success => TraceOutcome::Success,
         Outcome::Crash => TraceOutcome::Crash,
@@ -101,7 +121,8 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let (outcome, path) = run_policy(policy, &mut env, pair);
+            let run = run_policy(policy, &mut env, pair);
+            let (outcome, path) = (run.outcome, run.path());
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});

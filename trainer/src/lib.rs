@@ -31,5 +31,6 @@ pub mod reproduction;
 pub mod rl;
 pub mod sim;
 pub mod stop;
+pub mod study;
 pub mod sweep;
 pub mod zoo;

@@ -39,6 +39,10 @@ enum Command {
     /// Evaluate a policy (an exported weights file, run through policy-core) on the fixed
     /// evaluation pairs: success / timeout / crash and, against the expert, lambda_d, lambda_t.
     Eval(cli::eval::EvalArgs),
+    /// Why a policy fails: every crash and timeout classified from its trajectory (head-on,
+    /// side swipe, outside the observed 180 deg, thin obstacle, reversing, oscillating,
+    /// wandering), counted per map family, with a picture of one example per class.
+    Study(cli::study::StudyArgs),
     /// Write a weights file of a tanh network (by default the paper's 38-1000-300-100-2).
     Export(cli::export::ExportArgs),
     /// Sweeps of zoo runs (recipes x seeds x settings): plan a Slurm array job, run it
@@ -70,6 +74,7 @@ fn main() -> ExitCode {
         Command::Reproduction(args) => cli::reproduction::reproduction(args),
         Command::Sweep(command) => cli::sweep::run(command),
         Command::Eval(args) => cli::eval::eval(args),
+        Command::Study(args) => cli::study::run(args),
         Command::Il(args) => cli::il::il(args),
         Command::Rl(args) => cli::rl::rl(args),
         Command::Zoo(args) => cli::zoo::zoo(args),

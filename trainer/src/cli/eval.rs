@@ -82,8 +82,19 @@ impl EvalArgs {
     }
 }
 
+/// The bytes of a weights file, or of a `trainer rl` checkpoint's f32 export (its mean
+/// action, through policy-core, whose forward pass agrees with the host network within 1e-5).
+pub(crate) fn policy_bytes(path: &Path) -> Result<Vec<u8>, Box<dyn std::error::Error>> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    match Checkpoint::from_bytes(&bytes) {
+        Ok(c) => Ok(export_checkpoint(&c, NumericKind::F32, "checkpoint", "unknown")?),
+        Err(CheckpointError::NotACheckpoint) => Ok(bytes),
+        Err(e) => Err(format!("{}: {e}", path.display()).into()),
+    }
+}
+
 /// The pairs of a map: given, shipped (built-in maps), or drawn with the evaluation seed.
-fn map_pairs(
+pub(crate) fn map_pairs(
     name: &str,
     world: &crate::sim::world::World,
     given: Option<&Path>,
@@ -100,14 +111,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     if args.pairs.is_some() && maps.len() != 1 {
         return Err("--pairs needs exactly one map in --maps".into());
     }
-    let bytes = std::fs::read(&args.policy).map_err(|e| format!("{}: {e}", args.policy.display()))?;
-    // A checkpoint runs as its f32 export: the mean action, through policy-core, whose
-    // forward pass agrees with the host network within 1e-5.
-    let bytes = match Checkpoint::from_bytes(&bytes) {
-        Ok(c) => export_checkpoint(&c, NumericKind::F32, "checkpoint", "unknown")?,
-        Err(CheckpointError::NotACheckpoint) => bytes,
-        Err(e) => return Err(format!("{}: {e}", args.policy.display()).into()),
-    };
+    let bytes = policy_bytes(&args.policy)?;
     let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
     let mut report = EvalReport::default();
     let mut all: Vec<Evaluated> = Vec::new();

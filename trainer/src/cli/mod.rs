@@ -9,6 +9,7 @@ pub mod plot;
 pub mod reproduction;
 pub mod rl;
 pub mod sim;
+pub mod study;
 pub mod sweep;
 pub mod zoo;
 

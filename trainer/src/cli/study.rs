@@ -1,0 +1,67 @@
+//! `trainer study`.
+
+use super::eval::{map_pairs, policy_bytes};
+use super::world;
+use crate::maps::episodes::to_json_lines;
+use crate::maps::render::{default_scale, render};
+use crate::sim::env::EpisodeConfig;
+use crate::sim::pairs::EVALUATION_PAIRS;
+use crate::study::{Failure, study};
+use policy_core::Policy;
+use std::path::PathBuf;
+
+/// `trainer study`.
+#[derive(clap::Args)]
+pub struct StudyArgs {
+    /// Policy: a weights file (f32 or int8) or a `trainer rl` checkpoint.
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// Maps, as for `trainer eval` (`validation` for the 20 building validation maps).
+    #[arg(long, value_delimiter = ',', default_value = "maze,clutter,validation")]
+    pub maps: Vec<String>,
+    /// Episodes per map: the first N of its fixed pairs.
+    #[arg(long, default_value_t = EVALUATION_PAIRS)]
+    pub episodes: usize,
+    /// Output folder: study.json, study.md, and for each class met CLASS.png (its first
+    /// example drawn on its map) and CLASS.jsonl (that episode).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs the study and writes its files.
+pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let bytes = policy_bytes(&args.policy)?;
+    let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
+    let mut maps = Vec::new();
+    for name in crate::maps::validation::expand(&args.maps) {
+        let world = world(&name)?;
+        let mut pairs = map_pairs(&name, &world, None)?;
+        pairs.truncate(args.episodes);
+        maps.push((name, world, pairs));
+    }
+    let result = study(&policy, maps, EpisodeConfig::evaluation());
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let write = |name: &str, bytes: &[u8]| {
+        let path = args.out.join(name);
+        std::fs::write(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    write("study.json", serde_json::to_string_pretty(&result)?.as_bytes())?;
+    let mut md = format!("# Failures of `{}`\n\n", args.policy.display());
+    md += &result.table();
+    md += "\nClasses: docs in `trainer/src/study.rs`. One example each:\n\n";
+    for failure in Failure::ALL {
+        let Some(example) = result.examples.get(&failure) else { continue };
+        let grid = world(&example.map)?.grid().clone();
+        let image = render(&grid, std::slice::from_ref(&example.trace), default_scale(&grid));
+        write(&format!("{}.png", failure.name()), &image.to_png()?)?;
+        write(
+            &format!("{}.jsonl", failure.name()),
+            to_json_lines(std::slice::from_ref(&example.trace)).as_bytes(),
+        )?;
+        md += &format!("- {} on `{}`: ![{0}]({0}.png)\n", failure.name(), example.map);
+    }
+    write("study.md", md.as_bytes())?;
+    println!("{}", result.table());
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}

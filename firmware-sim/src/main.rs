@@ -5,6 +5,7 @@ use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
 use firmware_sim::{WeightsFile, compare, infer, pil, synthetic, tools};
+use policy_core::controller::safety::SafetyConfig;
 use std::io;
 use std::io::Read;
 use std::path::PathBuf;
@@ -75,6 +76,10 @@ enum Command {
         /// Exit non-zero when the 99th-percentile cycle compute time exceeds this, ms.
         #[arg(long)]
         budget_ms: Option<f64>,
+        /// Run the controller without its laser safety field (on by default, as in the
+        /// firmware).
+        #[arg(long)]
+        no_safety_field: bool,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -207,14 +212,16 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        Command::Run { weights, maps, episodes, faults, seed, link, budget_ms, json } => {
+        Command::Run { weights, maps, episodes, faults, seed, link, budget_ms, no_safety_field, json } => {
             let file = WeightsFile::read(&weights)?;
             let faults = Faults::parse(&faults)?;
             let link = match link {
                 Link::Memory => LinkKind::Memory,
                 Link::Pty => LinkKind::Pty,
             };
-            let r = report::run(&file.policy()?, &maps, episodes, SilConfig { faults, seed, link })?;
+            let safety_field = (!no_safety_field).then_some(SafetyConfig::KOBUKI);
+            let config = SilConfig { faults, seed, link, safety_field };
+            let r = report::run(&file.policy()?, &maps, episodes, config)?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
@@ -233,8 +240,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     t.cycles, t.p50_ms, t.p99_ms, t.max_ms, t.deadline_misses
                 );
                 println!(
-                    "safety stops {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
+                    "safety stops {}, safety-field interventions {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
                     r.safety_stops,
+                    r.safety_interventions,
                     r.unsafe_episodes,
                     r.corrupted_bytes,
                     r.dropped_bytes,

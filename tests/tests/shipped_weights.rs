@@ -98,7 +98,7 @@ fn the_default_policy_navigates_the_test_maps() {
         for map in ["maze", "clutter"] {
             let world = trainer::cli::world(map).unwrap();
             let pairs = trainer::sim::pairs::evaluation_set(map, &world).unwrap();
-            episodes.extend(evaluate_map(&policy, world, &pairs[..20], EpisodeConfig::evaluation()));
+            episodes.extend(evaluate_map(&policy, world, &pairs[..20], EpisodeConfig::evaluation(), None));
         }
         let r = summarise(&episodes);
         println!("{name}: success {:.2}, timeout {:.2}, crash {:.2}", r.success, r.timeout, r.crash);

@@ -20,19 +20,34 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
     let path = format!("{}/../maps/pairs/simple.jsonl", env!("CARGO_MANIFEST_DIR"));
     let pairs = &pairs::read(std::path::Path::new(&path)).unwrap()[..40];
 
-    let eval = evaluate_map(&policy, World::new(map.name, map.grid), pairs, EpisodeConfig::evaluation());
-    let sil: Vec<_> =
-        pairs.iter().map(|&p| run_episode(&policy, &world, p, SilConfig::default()).unwrap()).collect();
-    let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();
-    let (e, s) =
-        (summarise(&eval), sil.iter().filter(|s| s.outcome == trainer::sim::env::Outcome::Success).count());
-    println!(
-        "trainer eval success {:.3}, SIL success {:.3}, same outcome on {same} of 40 pairs",
-        e.success,
-        s as f64 / 40.0
-    );
-    assert!(e.success > 0.1 && e.crash > 0.1, "a non-trivial baseline: {e:?}");
-    // Binomial noise at n = 40 is about 0.075 in a fraction; allow two of it.
-    assert!((e.success - s as f64 / 40.0).abs() <= 0.15);
-    assert!(same >= 34, "same outcome on {same} of 40 pairs");
+    // Without the safety field, and with it on both sides (the firmware's default).
+    let field = trainer::eval::safety_field_for(&EpisodeConfig::evaluation().laser);
+    for (safety_field, name) in [(None, "without"), (Some(field), "with")] {
+        let eval = evaluate_map(
+            &policy,
+            World::new(map.name.clone(), map.grid.clone()),
+            pairs,
+            EpisodeConfig::evaluation(),
+            safety_field.as_ref(),
+        );
+        let config = SilConfig { safety_field, ..SilConfig::default() };
+        let sil: Vec<_> = pairs.iter().map(|&p| run_episode(&policy, &world, p, config).unwrap()).collect();
+        let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();
+        let (e, s) = (
+            summarise(&eval),
+            sil.iter().filter(|s| s.outcome == trainer::sim::env::Outcome::Success).count(),
+        );
+        println!(
+            "{name} the safety field: trainer eval success {:.3} crash {:.3}, SIL success {:.3}, same outcome on {same} of 40 pairs",
+            e.success,
+            e.crash,
+            s as f64 / 40.0
+        );
+        if safety_field.is_none() {
+            assert!(e.success > 0.1 && e.crash > 0.1, "a non-trivial baseline: {e:?}");
+        }
+        // Binomial noise at n = 40 is about 0.075 in a fraction; allow two of it.
+        assert!((e.success - s as f64 / 40.0).abs() <= 0.15, "{name}");
+        assert!(same >= 34, "{name}: same outcome on {same} of 40 pairs");
+    }
 }

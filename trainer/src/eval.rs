@@ -8,11 +8,13 @@
 
 use crate::expert::Expert;
 use crate::maps::episodes::{EpisodeTrace, Outcome as TraceOutcome};
+use crate::sim::LaserSpec;
 use crate::sim::env::{Env, EpisodeConfig, Outcome};
 use crate::sim::pairs::Pair;
 use crate::sim::robot::{PERIOD, Pose};
 use crate::sim::world::World;
 use policy_core::Policy;
+use policy_core::controller::safety::{self, SafetyConfig};
 use policy_core::mlp::DefaultWorkspace;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -33,6 +35,10 @@ pub struct EvalResult {
     pub lambda_d: Option<f64>,
     /// Mean of (policy time / expert time) over the same episodes.
     pub lambda_t: Option<f64>,
+    /// Control steps in which the laser safety field changed the policy's command (0 when
+    /// evaluated without it).
+    #[serde(default)]
+    pub safety_interventions: usize,
 }
 
 /// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`.
@@ -56,6 +62,8 @@ pub struct Evaluated {
     pub expert: Option<(f64, f64)>,
     /// The policy's trajectory.
     pub trace: EpisodeTrace,
+    /// Steps in which the safety field changed the command.
+    pub interventions: usize,
 }
 
 /// One evaluated episode as it ran: the pose before each step and the command of that step.
@@ -65,8 +73,10 @@ pub struct EpisodeRun {
     pub outcome: Outcome,
     /// The pose at the start and after every step (one more than `commands`).
     pub poses: Vec<Pose>,
-    /// (v, omega) of every step.
+    /// (v, omega) of every step, as sent.
     pub commands: Vec<(f64, f64)>,
+    /// Steps in which the safety field changed the policy's command.
+    pub interventions: usize,
 }
 
 impl EpisodeRun {
@@ -76,18 +86,46 @@ impl EpisodeRun {
     }
 }
 
-/// Runs the policy (deterministic action: the mean) from a pair until the episode ends.
-pub fn run_policy(policy: &Policy<'_>, env: &mut Env, pair: Pair) -> EpisodeRun {
+/// The controller's laser safety field for the simulated laser `laser`: the Kobuki's field
+/// with that laser's beam angles and mounting.
+pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
+    SafetyConfig {
+        first_beam: laser.angle_min as f32,
+        increment: laser.angle_increment as f32,
+        laser_offset: laser.forward_offset as f32,
+        ..SafetyConfig::KOBUKI
+    }
+}
+
+/// Runs the policy (deterministic action: the mean) from a pair until the episode ends,
+/// through `safety_field` when given (as the firmware's controller runs it, on the whole scan).
+pub fn run_policy(
+    policy: &Policy<'_>,
+    env: &mut Env,
+    pair: Pair,
+    safety_field: Option<&SafetyConfig>,
+) -> EpisodeRun {
     env.reset_to(env.world_index(), pair.start, pair.target);
     let mut ws = DefaultWorkspace::new();
-    let mut run = EpisodeRun { outcome: Outcome::Running, poses: vec![pair.start], commands: Vec::new() };
+    let mut run = EpisodeRun {
+        outcome: Outcome::Running,
+        poses: vec![pair.start],
+        commands: Vec::new(),
+        interventions: 0,
+    };
     loop {
         let target = env.relative_target();
-        let (v, w) = match policy.step(env.scan(), target, &mut ws) {
-            Ok((a, _)) => (f64::from(a.v), f64::from(a.omega)),
+        let (mut v, mut w) = match policy.step(env.scan(), target, &mut ws) {
+            Ok((a, _)) => (a.v, a.omega),
             // The firmware stops on an error; the simulated robot does the same.
             Err(_) => (0.0, 0.0),
         };
+        if let Some(field) = safety_field {
+            let limited = safety::limit(field, env.last_scan(), v, w);
+            run.interventions += usize::from(limited.intervened);
+            (v, w) = (limited.v, limited.omega);
+        }
+        let (v, w) = (f64::from(v), f64::from(w));
         let t = env.step(v, w);
         run.commands.push((v, w));
         run.poses.push(env.pose());
@@ -113,6 +151,7 @@ pub fn evaluate_map(
     world: World,
     pairs: &[Pair],
     config: EpisodeConfig,
+    safety_field: Option<&SafetyConfig>,
 ) -> Vec<Evaluated> {
     let worlds = Arc::new(vec![world]);
     let mut env = Env::new(worlds.clone(), config, 0);
@@ -121,7 +160,7 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let run = run_policy(policy, &mut env, pair);
+            let run = run_policy(policy, &mut env, pair, safety_field);
             let (outcome, path) = (run.outcome, run.path());
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
@@ -144,6 +183,7 @@ pub fn evaluate_map(
                     outcome: trace_outcome(outcome),
                     crashes,
                 },
+                interventions: run.interventions,
             }
         })
         .collect()
@@ -168,5 +208,6 @@ pub fn summarise(episodes: &[Evaluated]) -> EvalResult {
         crash: share(Outcome::Crash),
         lambda_d: mean(|r| r.0),
         lambda_t: mean(|r| r.1),
+        safety_interventions: episodes.iter().map(|e| e.interventions).sum(),
     }
 }

@@ -88,7 +88,7 @@ pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalRes
         let world = World::new(map.name, map.grid);
         let pairs = pairs::evaluation_set(name, &world)?;
         let pairs = &pairs[..episodes.min(pairs.len())];
-        evaluated.extend(evaluate_map(&policy, world, pairs, EpisodeConfig::evaluation()));
+        evaluated.extend(evaluate_map(&policy, world, pairs, EpisodeConfig::evaluation(), None));
     }
     Ok(summarise(&evaluated))
 }

@@ -22,6 +22,7 @@ use crate::sim::env::{Env, EpisodeConfig, Outcome};
 use crate::sim::pairs::Pair;
 use crate::sim::world::World;
 use policy_core::Policy;
+use policy_core::controller::safety::SafetyConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -198,8 +199,14 @@ pub fn family_of(map: &str) -> &str {
     }
 }
 
-/// Runs `policy` on every map's pairs under `config` and classifies each failure.
-pub fn study(policy: &Policy<'_>, maps: Vec<(String, World, Vec<Pair>)>, config: EpisodeConfig) -> Study {
+/// Runs `policy` on every map's pairs under `config` (through `safety_field` when given) and
+/// classifies each failure.
+pub fn study(
+    policy: &Policy<'_>,
+    maps: Vec<(String, World, Vec<Pair>)>,
+    config: EpisodeConfig,
+    safety_field: Option<&SafetyConfig>,
+) -> Study {
     let mut out = Study::default();
     for (name, world, pairs) in maps {
         let family = family_of(&name).to_string();
@@ -208,7 +215,7 @@ pub fn study(policy: &Policy<'_>, maps: Vec<(String, World, Vec<Pair>)>, config:
         *out.episodes.entry(family.clone()).or_default() += pairs.len();
         let counts = out.failures.entry(family).or_default();
         for pair in pairs {
-            let run = run_policy(policy, &mut env, pair);
+            let run = run_policy(policy, &mut env, pair, safety_field);
             let Some(failure) = classify(&worlds[0], &run) else { continue };
             *counts.entry(failure).or_default() += 1;
             out.examples.entry(failure).or_insert_with(|| Example {
@@ -280,7 +287,12 @@ mod tests {
     }
 
     fn crash_at(pose: [f64; 3], command: (f64, f64)) -> EpisodeRun {
-        EpisodeRun { outcome: Outcome::Crash, poses: vec![[0.5, 0.5, 0.0], pose], commands: vec![command] }
+        EpisodeRun {
+            outcome: Outcome::Crash,
+            poses: vec![[0.5, 0.5, 0.0], pose],
+            commands: vec![command],
+            interventions: 0,
+        }
     }
 
     #[test]
@@ -311,6 +323,7 @@ mod tests {
             outcome: Outcome::Timeout,
             poses: (0..=150).map(|k| [1.0 + 0.01 * (k % 2) as f64, 1.0, 0.0]).collect(),
             commands: (0..150).map(|k| (0.0, if k % 2 == 0 { 0.5 } else { -0.5 })).collect(),
+            interventions: 0,
         };
         assert_eq!(classify(&w, &stuck), Some(Failure::Oscillating));
         let moving = EpisodeRun {

@@ -17,6 +17,7 @@ use crate::rl::export::export_checkpoint;
 use crate::rl::run::Progress;
 use crate::rl::run::{CHECKPOINT, Run};
 use crate::rl::settings::{Setting, apply};
+use crate::sim::domain::Domain;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::NumericKind;
 use std::path::Path;
@@ -34,6 +35,8 @@ pub struct RlStage {
     pub collision_penalty: f64,
     /// Training maps.
     pub maps: &'static [&'static str],
+    /// Domain randomisation of the training episodes.
+    pub domain: Domain,
 }
 
 /// A model of Table II.
@@ -56,12 +59,68 @@ pub struct Recipe {
 const TM123: &[&str] = &["tm1", "tm2", "tm3"];
 
 const fn cpo(reward: Reward) -> Option<RlStage> {
-    Some(RlStage { algorithm: Algorithm::Cpo, reward, collision_penalty: 0.0, maps: TM123 })
+    Some(RlStage {
+        algorithm: Algorithm::Cpo,
+        reward,
+        collision_penalty: 0.0,
+        maps: TM123,
+        domain: Domain::OFF,
+    })
 }
 
 const fn trpo(reward: Reward, penalty: f64, maps: &'static [&'static str]) -> Option<RlStage> {
-    Some(RlStage { algorithm: Algorithm::Trpo, reward, collision_penalty: penalty, maps })
+    Some(RlStage {
+        algorithm: Algorithm::Trpo,
+        reward,
+        collision_penalty: penalty,
+        maps,
+        domain: Domain::OFF,
+    })
 }
+
+/// The building recipe's training worlds (issue 12): the seed's three rooms, six seeds of each
+/// building family (below the validation set's 9001, `maps::validation`), three of each 10 m
+/// family. The failure study of the shipped default (`results/failure-study/`) found two
+/// crashes in three on thin obstacles and most timeouts oscillating at doorways, neither of
+/// which the seed rooms teach.
+const BUILDINGS: &[&str] = &[
+    "tm1",
+    "tm2",
+    "tm3",
+    "house-1",
+    "house-2",
+    "house-3",
+    "house-4",
+    "house-5",
+    "house-6",
+    "shop-1",
+    "shop-2",
+    "shop-3",
+    "shop-4",
+    "shop-5",
+    "shop-6",
+    "warehouse-1",
+    "warehouse-2",
+    "warehouse-3",
+    "warehouse-4",
+    "warehouse-5",
+    "warehouse-6",
+    "hall-1",
+    "hall-2",
+    "hall-3",
+    "hall-4",
+    "hall-5",
+    "hall-6",
+    "rooms-1",
+    "rooms-2",
+    "rooms-3",
+    "clutter-1",
+    "clutter-2",
+    "clutter-3",
+    "maze-1",
+    "maze-2",
+    "maze-3",
+];
 
 /// Every recipe.
 pub const RECIPES: &[Recipe] = &[
@@ -131,6 +190,7 @@ pub const RECIPES: &[Recipe] = &[
             reward: Reward::Shortest,
             collision_penalty: 0.0,
             maps: &["tm1"],
+            domain: Domain::OFF,
         }),
         v2r: false,
         paper: "49.5 / 15.5 / 35",
@@ -163,6 +223,22 @@ pub const RECIPES: &[Recipe] = &[
         rl: cpo(Reward::Shortest),
         v2r: true,
         paper: "89 / 3.5 / 7.5",
+    },
+    // Beyond the paper: the project's default for real buildings (issue 12). The paper's
+    // c1000+CPO recipe, trained on building families as well as the seed rooms, with the real
+    // robot's imperfections randomised (`sim::domain::Domain::REAL_ROBOT`).
+    Recipe {
+        name: "c1000+CPO_buildings",
+        demos: Some("c1000"),
+        rl: Some(RlStage {
+            algorithm: Algorithm::Cpo,
+            reward: Reward::Shortest,
+            collision_penalty: 0.0,
+            maps: BUILDINGS,
+            domain: Domain::REAL_ROBOT,
+        }),
+        v2r: false,
+        paper: "not in the paper",
     },
 ];
 
@@ -202,6 +278,14 @@ impl Recipe {
         if self.v2r { vec![512, 512, 512] } else { vec![1000, 300, 100] }
     }
 
+    /// Its RL stage's training maps, short: the list, or its first three and a count.
+    pub fn maps_summary(stage: &RlStage) -> String {
+        match stage.maps {
+            maps if maps.len() <= 4 => maps.join(","),
+            maps => format!("{} and {} more", maps[..3].join(","), maps.len() - 3),
+        }
+    }
+
     /// The RL settings of this recipe, before any `--set`.
     pub fn rl_config(&self, stage: RlStage, budget: Budget) -> RlConfig {
         RlConfig {
@@ -209,6 +293,7 @@ impl Recipe {
             reward: stage.reward,
             collision_penalty: stage.collision_penalty,
             maps: stage.maps.iter().map(|m| m.to_string()).collect(),
+            domain: stage.domain,
             iterations: budget.iterations,
             steps_per_iteration: budget.steps_per_iteration,
             hidden: self.hidden(),
@@ -321,6 +406,7 @@ mod tests {
             "TRPO123_c0.1",
             "V2R_1.0",
             "c1000_V2R+CPO_V2R",
+            "c1000+CPO_buildings",
         ];
         assert_eq!(RECIPES.len(), names.len());
         for name in names {

@@ -48,6 +48,8 @@ pub struct SilReport {
     pub timing: Timing,
     /// Control cycles that ended in a safety stop.
     pub safety_stops: u64,
+    /// Control cycles in which the laser safety field slowed the policy's command.
+    pub safety_interventions: u64,
     /// Episodes in which the base moved while a stop held (must be 0).
     pub unsafe_episodes: usize,
     /// Bytes the links corrupted and dropped.
@@ -115,6 +117,7 @@ pub fn run(
         deadline_misses: times.iter().filter(|&&t| t > policy_core::controller::PERIOD_MS as f64).count(),
     };
     report.safety_stops = all.iter().map(|e| u64::from(e.safety_stops)).sum();
+    report.safety_interventions = all.iter().map(|e| u64::from(e.safety_interventions)).sum();
     report.unsafe_episodes = all.iter().filter(|e| e.moved_while_stopped).count();
     report.corrupted_bytes = all.iter().map(|e| e.links.corrupted).sum();
     report.dropped_bytes = all.iter().map(|e| e.links.dropped).sum();

@@ -7,6 +7,7 @@ use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
 use policy_core::Policy;
+use policy_core::controller::safety::SafetyConfig;
 use policy_core::controller::{Controller, PERIOD_MS, State, laser_start};
 use policy_core::kobuki::{Event, PacketFinder, Resync, SubPayloads};
 use std::io;
@@ -32,7 +33,7 @@ pub enum LinkKind {
 }
 
 /// How an episode is run.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SilConfig {
     /// Fault model of every link.
     pub faults: Faults,
@@ -40,6 +41,19 @@ pub struct SilConfig {
     pub seed: u64,
     /// Memory or pseudo-terminal links (the faults apply on top of either).
     pub link: LinkKind,
+    /// The controller's laser safety field (on by default, as in the firmware), or `None`.
+    pub safety_field: Option<SafetyConfig>,
+}
+
+impl Default for SilConfig {
+    fn default() -> Self {
+        SilConfig {
+            faults: Faults::default(),
+            seed: 0,
+            link: LinkKind::default(),
+            safety_field: Some(SafetyConfig::KOBUKI),
+        }
+    }
 }
 
 /// One finished episode.
@@ -53,6 +67,8 @@ pub struct SilEpisode {
     pub cycle_times_us: Vec<f64>,
     /// Cycles that ended in a safety stop.
     pub safety_stops: u32,
+    /// Cycles in which the safety field slowed the policy's command.
+    pub safety_interventions: u32,
     /// Base bytes the controller's packet finder dropped.
     pub dropped_base_bytes: u32,
     /// Scans the controller's decoder rejected.
@@ -105,6 +121,7 @@ pub fn run_episode(
 ) -> io::Result<SilEpisode> {
     let caster = world.caster();
     let mut controller: Controller<'_> = Controller::new(policy.clone());
+    controller.set_safety_field(config.safety_field);
     let mut base = VirtualKobuki::new(pair.start);
     let mut laser = VirtualHokuyo::default();
     let link = |k: u64| Link::new(config.faults, config.seed.wrapping_mul(4).wrapping_add(k));
@@ -129,6 +146,7 @@ pub fn run_episode(
         cycles: 0,
         cycle_times_us: Vec::new(),
         safety_stops: 0,
+        safety_interventions: 0,
         dropped_base_bytes: 0,
         rejected_scans: 0,
         path: vec![[sx, sy]],
@@ -199,6 +217,7 @@ pub fn run_episode(
     let counters = controller.counters();
     episode.cycles = counters.cycles;
     episode.safety_stops = counters.safety_stops;
+    episode.safety_interventions = counters.safety_interventions;
     episode.dropped_base_bytes = counters.dropped_base_bytes;
     episode.rejected_scans = counters.rejected_scans;
     episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats]

@@ -12,8 +12,11 @@
 //!   becomes the relative target, the policy gives (v, omega), clamped to the Kobuki's limits
 //!   and converted to (speed, radius) as `DiffDrive::velocityCommands` does. Within
 //!   [`GOAL_TOLERANCE_M`] of the goal the command is a stop.
+//! - The laser [`safety`] field, on by default, then limits (v, omega) so that the robot can
+//!   stop before any return of the whole scan along its arc.
 //! - The [`supervisor`] always wins: while any stop holds, the command sent is (0, 0).
 
+pub mod safety;
 pub mod supervisor;
 
 use crate::kobuki::{
@@ -23,6 +26,7 @@ use crate::mlp::{DEFAULT_WIDTH, Workspace};
 use crate::obs::Target;
 use crate::policy::{Action, Policy};
 use crate::scip::{self, Decoder, Event as ScipEvent, Repeat, ScanRange};
+use safety::{Limited, SafetyConfig};
 use supervisor::{Hazards, Stops, Supervisor};
 
 /// Control period, ms: 5 Hz (seed `--action_duration 0.2`).
@@ -68,6 +72,8 @@ pub struct Cycle {
     pub state: State,
     /// The policy's action, if it ran.
     pub action: Option<Action>,
+    /// What the safety field made of it, when the field is on and the policy ran.
+    pub safety: Option<Limited>,
     /// The command that will be sent (a stop unless driving).
     pub command: BaseControl,
     /// The supervisor's verdict.
@@ -93,6 +99,8 @@ pub struct Counters {
     pub rejected_scans: u32,
     /// Policy steps that failed (e.g. a non-finite output): answered with a stop.
     pub policy_errors: u32,
+    /// Cycles in which the safety field slowed the policy's command.
+    pub safety_interventions: u32,
 }
 
 /// The command that starts the laser: `MD` over steps 0..1079, every scan, until `QT`.
@@ -110,6 +118,7 @@ pub fn laser_start(out: &mut [u8]) -> Result<usize, scip::CommandError> {
 pub struct Controller<'p, const WIDTH: usize = DEFAULT_WIDTH> {
     policy: Policy<'p>,
     workspace: Workspace<WIDTH>,
+    safety_field: Option<SafetyConfig>,
     supervisor: Supervisor,
     odometry: Odometry,
     finder: PacketFinder,
@@ -124,11 +133,13 @@ pub struct Controller<'p, const WIDTH: usize = DEFAULT_WIDTH> {
 }
 
 impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
-    /// A controller at rest, with no goal.
+    /// A controller at rest, with no goal, with the Kobuki's safety field
+    /// ([`SafetyConfig::KOBUKI`]).
     pub fn new(policy: Policy<'p>) -> Self {
         Controller {
             policy,
             workspace: Workspace::new(),
+            safety_field: Some(SafetyConfig::KOBUKI),
             supervisor: Supervisor::default(),
             odometry: Odometry::new(),
             // Re-scanning the dropped bytes recovers packets that a corrupted length byte
@@ -143,6 +154,11 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             next_cycle_ms: None,
             counters: Counters::default(),
         }
+    }
+
+    /// Sets the safety field's parameters, or turns it off (`None`).
+    pub fn set_safety_field(&mut self, field: Option<SafetyConfig>) {
+        self.safety_field = field;
     }
 
     /// Sets (or clears) the goal, in the odometry frame, metres.
@@ -251,6 +267,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         });
         let distance = relative.map(|t| libm::hypotf(t.x, t.y));
         let mut action = None;
+        let mut safety = None;
         self.command = BaseControl::STOP;
         self.state = match (relative, distance) {
             (None, _) => State::Idle,
@@ -258,8 +275,17 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             _ if stops.any() => State::SafetyStop,
             (Some(target), _) => match self.policy.step(&self.scan, target, &mut self.workspace) {
                 Ok((a, _report)) => {
-                    let v = a.v.clamp(-MAX_LINEAR, MAX_LINEAR);
-                    let omega = a.omega.clamp(-MAX_ANGULAR, MAX_ANGULAR);
+                    let mut v = a.v.clamp(-MAX_LINEAR, MAX_LINEAR);
+                    let mut omega = a.omega.clamp(-MAX_ANGULAR, MAX_ANGULAR);
+                    if let Some(field) = &self.safety_field {
+                        let limited = safety::limit(field, &self.scan, v, omega);
+                        if limited.intervened {
+                            self.counters.safety_interventions =
+                                self.counters.safety_interventions.saturating_add(1);
+                        }
+                        (v, omega) = (limited.v, limited.omega);
+                        safety = Some(limited);
+                    }
                     self.command = kobuki::velocity_commands(f64::from(v), f64::from(omega));
                     action = Some(a);
                     State::Driving
@@ -276,6 +302,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         Some(Cycle {
             state: self.state,
             action,
+            safety,
             command: self.safe_command(now_ms),
             stops,
             distance_to_goal: distance,

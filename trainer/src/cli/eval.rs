@@ -41,6 +41,11 @@ pub struct EvalArgs {
     /// updates (the simulator the paper trained in).
     #[arg(long, value_enum, default_value = "arc")]
     pub integrator: IntegratorArg,
+    /// Run the policy through the firmware controller's laser safety field
+    /// (`policy_core::controller::safety`, the Kobuki's parameters): the command is limited
+    /// so that the robot can stop before any return of the whole 270 deg scan.
+    #[arg(long)]
+    pub safety_field: bool,
     /// The laser: the UTM-30LX (0.25 deg between beams, 30 m), or the seed's Stage ranger
     /// (270/1079 deg, 60 m).
     #[arg(long, value_enum, default_value = "utm30lx")]
@@ -118,8 +123,10 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     for name in &maps {
         let world = world(name)?;
         let pairs = map_pairs(name, &world, args.pairs.as_deref())?;
+        let config = args.episode_config();
+        let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
         let episodes =
-            evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], args.episode_config());
+            evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, field.as_ref());
         report.maps.insert(name.clone(), summarise(&episodes));
         all.extend(episodes);
     }

@@ -22,6 +22,9 @@ pub struct StudyArgs {
     /// Episodes per map: the first N of its fixed pairs.
     #[arg(long, default_value_t = EVALUATION_PAIRS)]
     pub episodes: usize,
+    /// Through the firmware controller's laser safety field (as `trainer eval --safety-field`).
+    #[arg(long)]
+    pub safety_field: bool,
     /// Output folder: study.json, study.md, and for each class met CLASS.png (its first
     /// example drawn on its map) and CLASS.jsonl (that episode).
     #[arg(long)]
@@ -39,7 +42,9 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         pairs.truncate(args.episodes);
         maps.push((name, world, pairs));
     }
-    let result = study(&policy, maps, EpisodeConfig::evaluation());
+    let config = EpisodeConfig::evaluation();
+    let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
+    let result = study(&policy, maps, config, field.as_ref());
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let write = |name: &str, bytes: &[u8]| {
         let path = args.out.join(name);

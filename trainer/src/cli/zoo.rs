@@ -2,7 +2,7 @@
 
 use crate::rl::run::Progress;
 use crate::rl::settings::Setting;
-use crate::zoo::{Budget, RECIPES, find};
+use crate::zoo::{Budget, RECIPES, Recipe, find};
 use std::path::PathBuf;
 
 /// `trainer zoo`.
@@ -45,7 +45,14 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
         );
         for r in RECIPES {
             let rl = r.rl.map_or("-".to_string(), |s| {
-                format!("{:?} {:?} c={} on {}", s.algorithm, s.reward, s.collision_penalty, s.maps.join(","))
+                let domain = if s.domain.is_off() { "" } else { ", randomised" };
+                format!(
+                    "{:?} {:?} c={} on {}{domain}",
+                    s.algorithm,
+                    s.reward,
+                    s.collision_penalty,
+                    Recipe::maps_summary(&s)
+                )
             });
             let arch = if r.v2r { "V2R" } else { "paper" };
             println!("{:<20} {:<10} {:<34} {:<6} {}", r.name, r.demos.unwrap_or("-"), rl, arch, r.paper);

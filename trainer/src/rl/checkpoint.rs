@@ -1,10 +1,18 @@
 //! Checkpoints: the whole state of a run between iterations, written atomically (a temporary
 //! file, then a rename), so a killed run resumes from the last complete one.
 //!
-//! Layout: the magic `RINAVCK1`, the CRC-32 (IEEE, little-endian u32) of the body, then the
-//! body in postcard. The body holds the configuration, the iterations done, the wall time so
-//! far, both networks and the log-stds. Nothing else is needed to resume: every iteration's
-//! randomness is derived from the run seed and the iteration number.
+//! Layout: the magic `RINAVCK` and the format version as one ASCII digit (`RINAVCK2`), the
+//! CRC-32 (IEEE, little-endian u32) of the body, then the body in postcard. The body holds the
+//! configuration, the iterations done, the wall time so far, both networks and the log-stds.
+//! Nothing else is needed to resume: every iteration's randomness is derived from the run seed
+//! and the iteration number.
+//!
+//! Versions: 1 (until December 2026) had no domain randomisation in its configuration; a
+//! version-1 checkpoint is read through its frozen layout ([`v1`]) and migrates with
+//! randomisation off, which is what it ran with. A newer version than this build knows is an
+//! error naming both.
+
+mod v1;
 
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
@@ -16,8 +24,10 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// The first bytes of a checkpoint.
-pub const MAGIC: &[u8; 8] = b"RINAVCK1";
+/// The first bytes of a checkpoint, before the version digit.
+pub const MAGIC: &[u8; 7] = b"RINAVCK";
+/// The version this build writes.
+pub const VERSION: u8 = 2;
 
 /// A network's shape and parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,8 +102,15 @@ pub enum CheckpointError {
         /// The error.
         error: std::io::Error,
     },
-    /// The file does not start with [`MAGIC`].
+    /// The file does not start with [`MAGIC`] and a version digit.
     NotACheckpoint,
+    /// A checkpoint of a format version this build does not read.
+    UnsupportedVersion {
+        /// The file's version.
+        found: u8,
+        /// The newest this build reads.
+        supported: u8,
+    },
     /// The CRC does not match: the file is damaged.
     Corrupt {
         /// CRC stored.
@@ -116,7 +133,12 @@ impl fmt::Display for CheckpointError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CheckpointError::Io { path, error } => write!(f, "{}: {error}", path.display()),
-            CheckpointError::NotACheckpoint => write!(f, "not a checkpoint (no {:?} magic)", "RINAVCK1"),
+            CheckpointError::NotACheckpoint => write!(f, "not a checkpoint (no \"RINAVCK\" magic)"),
+            CheckpointError::UnsupportedVersion { found, supported } => write!(
+                f,
+                "checkpoint format version {found} is newer than this trainer reads (versions 1 to {supported}): \
+                 update the trainer"
+            ),
             CheckpointError::Corrupt { stored, computed } => {
                 write!(f, "checkpoint damaged: CRC {computed:#010x}, stored {stored:#010x}")
             }
@@ -136,22 +158,32 @@ impl Checkpoint {
         let body = postcard::to_allocvec(self).map_err(CheckpointError::Decode)?;
         let mut out = Vec::with_capacity(body.len() + 12);
         out.extend_from_slice(MAGIC);
+        out.push(b'0' + VERSION);
         out.extend_from_slice(&crc32(&body).to_le_bytes());
         out.extend_from_slice(&body);
         Ok(out)
     }
 
-    /// Decodes a file's bytes.
+    /// Decodes a file's bytes, migrating older versions.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, CheckpointError> {
-        if bytes.len() < 12 || &bytes[..8] != MAGIC {
+        if bytes.len() < 12 || &bytes[..7] != MAGIC || !bytes[7].is_ascii_digit() {
             return Err(CheckpointError::NotACheckpoint);
+        }
+        let version = bytes[7] - b'0';
+        if version == 0 || version > VERSION {
+            return Err(CheckpointError::UnsupportedVersion { found: version, supported: VERSION });
         }
         let stored = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
         let computed = crc32(&bytes[12..]);
         if stored != computed {
             return Err(CheckpointError::Corrupt { stored, computed });
         }
-        let checkpoint: Checkpoint = postcard::from_bytes(&bytes[12..]).map_err(CheckpointError::Decode)?;
+        let body = &bytes[12..];
+        let checkpoint: Checkpoint = if version == 1 {
+            postcard::from_bytes::<v1::Checkpoint>(body).map_err(CheckpointError::Decode)?.into()
+        } else {
+            postcard::from_bytes(body).map_err(CheckpointError::Decode)?
+        };
         checkpoint.policy.to_mlp(Activation::Tanh)?;
         checkpoint.value.to_mlp(Activation::Linear)?;
         Ok(checkpoint)
@@ -213,5 +245,16 @@ mod tests {
             assert!(Checkpoint::from_bytes(&bad).is_err(), "byte {k}");
         }
         assert!(matches!(Checkpoint::from_bytes(&bytes[..5]), Err(CheckpointError::NotACheckpoint)));
+    }
+
+    #[test]
+    fn a_newer_version_is_refused_naming_both_versions() {
+        let mut bytes = checkpoint().to_bytes().unwrap();
+        assert_eq!(&bytes[..8], b"RINAVCK2");
+        bytes[7] = b'7';
+        let error = Checkpoint::from_bytes(&bytes).unwrap_err();
+        assert!(matches!(error, CheckpointError::UnsupportedVersion { found: 7, supported: 2 }), "{error:?}");
+        let message = error.to_string();
+        assert!(message.contains("version 7") && message.contains("1 to 2"), "{message}");
     }
 }

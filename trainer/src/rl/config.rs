@@ -2,6 +2,7 @@
 //! that default (seed = ethz-asl/rl-navigation, `scripts/options.py` unless noted; see
 //! `docs/seed-code-facts.md` §3-4).
 
+use crate::sim::domain::Domain;
 use crate::sim::env::RewardKind;
 use serde::{Deserialize, Serialize};
 
@@ -105,6 +106,10 @@ pub struct RlConfig {
     pub seed: u64,
     /// Write a checkpoint every this many iterations (and after the last).
     pub checkpoint_every: usize,
+    /// Domain randomisation of the training episodes (`sim::domain`): off in the seed, whose
+    /// Stage world is noiseless. Added in checkpoint version 2; older runs have it off.
+    #[serde(default)]
+    pub domain: Domain,
 }
 
 impl Default for RlConfig {
@@ -135,6 +140,7 @@ impl Default for RlConfig {
             v2r: false,
             seed: 1,
             checkpoint_every: 5,
+            domain: Domain::OFF,
         }
     }
 }

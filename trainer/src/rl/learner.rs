@@ -136,6 +136,7 @@ impl Learner {
             collision_penalty: self.config.collision_penalty,
             observation: architecture(&self.config).0,
             observed_beams_only: true,
+            domain: self.config.domain,
             ..EpisodeConfig::training(self.config.reward.into())
         }
     }

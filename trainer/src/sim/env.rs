@@ -1,11 +1,11 @@
 //! One navigation episode at a time: reset to a start and a target, step with (v, omega),
 //! observe through `policy-core` (the same observation code the firmware runs).
 
+use super::domain::{Domain, Imperfections};
 use super::navigation::DistanceToTarget;
 use super::raycast::LaserSpec;
 use super::robot::{self, Pose};
 use super::world::{SpawnError, World};
-use crate::params::standard_normal;
 use policy_core::obs::{ObsConfig, ObsError, ObsReport, Target, observe};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,16 +33,6 @@ pub enum RewardKind {
     ShortestPath,
 }
 
-/// Optional laser imperfections, off by default (the seed's Stage laser is noiseless).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LaserNoise {
-    /// Standard deviation of additive Gaussian range noise, metres.
-    pub range_std: f64,
-    /// Probability that a beam is dropped; a dropped beam reads NaN (an erroneous measurement
-    /// in REP 117 terms), which the observation pipeline treats as an obstacle at 0 m.
-    pub dropout: f64,
-}
-
 /// How episodes run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpisodeConfig {
@@ -58,8 +48,9 @@ pub struct EpisodeConfig {
     pub end_on_crash: bool,
     /// The laser.
     pub laser: LaserSpec,
-    /// Laser noise.
-    pub noise: LaserNoise,
+    /// What varies from episode to episode where the real robot differs from the simulator
+    /// (off by default, and for evaluation).
+    pub domain: Domain,
     /// Observation pipeline.
     pub observation: ObsConfig,
     /// Cast only the beams the observation pools (the frontal 180 deg: 720 of 1080), leaving
@@ -79,7 +70,7 @@ impl EpisodeConfig {
             timeout: TRAINING_TIMEOUT,
             end_on_crash: false,
             laser: LaserSpec::UTM30LX,
-            noise: LaserNoise::default(),
+            domain: Domain::OFF,
             observation: ObsConfig::PAPER,
             observed_beams_only: false,
             integrator: robot::Integrator::Arc,
@@ -152,6 +143,8 @@ pub struct Env {
     crashed: bool,
     field: Option<DistanceToTarget>,
     scan: Vec<f32>,
+    imperfections: Imperfections,
+    last_command: (f64, f64),
 }
 
 impl Env {
@@ -172,6 +165,8 @@ impl Env {
             crashed: false,
             field: None,
             scan: vec![0.0; beams],
+            imperfections: Imperfections::NONE,
+            last_command: (0.0, 0.0),
         }
     }
 
@@ -191,6 +186,13 @@ impl Env {
         self.steps = 0;
         self.path_length = 0.0;
         self.crashed = false;
+        self.last_command = (0.0, 0.0);
+        // Drawn only when randomised, so that an evaluation's episodes use no randomness.
+        self.imperfections = if self.config.domain.is_off() {
+            Imperfections::NONE
+        } else {
+            self.config.domain.draw(&mut self.rng)
+        };
         self.field = match self.config.reward {
             RewardKind::ShortestPath => Some(DistanceToTarget::new(self.worlds[world].navigation(), target)),
             _ => None,
@@ -253,16 +255,10 @@ impl Env {
             _ => 0..beams,
         };
         self.config.laser.scan_beams(world.caster(), self.pose, window.clone(), &mut self.scan);
-        let noise = self.config.noise;
-        if noise.range_std > 0.0 || noise.dropout > 0.0 {
+        if self.imperfections.touches_scan() {
             let max = self.config.laser.max_range as f32;
-            for r in &mut self.scan[window.start.min(beams)..window.end.min(beams)] {
-                if noise.dropout > 0.0 && self.rng.random::<f64>() < noise.dropout {
-                    *r = f32::NAN;
-                } else if noise.range_std > 0.0 && *r < max {
-                    *r = (f64::from(*r) + noise.range_std * standard_normal(&mut self.rng)).max(0.0) as f32;
-                }
-            }
+            let window = window.start.min(beams)..window.end.min(beams);
+            self.imperfections.apply_to_scan(&mut self.scan[window], max, &mut self.rng);
         }
         &self.scan
     }
@@ -294,10 +290,40 @@ impl Env {
         }
     }
 
+    /// The episode's imperfections (none unless the configuration randomises them).
+    pub fn imperfections(&self) -> Imperfections {
+        self.imperfections
+    }
+
+    /// Moves the robot by (v, omega) for one period, under the episode's speed limit and
+    /// latency (the previous command drives the first sub-steps; with the exact-arc
+    /// integrator only, Stage's has no sub-steps).
+    fn drive(&mut self, v: f64, omega: f64) -> robot::Motion {
+        let caster = self.worlds[self.world].caster();
+        let v = v.min(self.imperfections.speed_limit);
+        let late = self.imperfections.latency_substeps.min(robot::SUBSTEPS);
+        let (previous_v, previous_omega) = std::mem::replace(&mut self.last_command, (v, omega));
+        if late == 0 || self.config.integrator != robot::Integrator::Arc {
+            return self.config.integrator.drive(caster, self.pose, v, omega);
+        }
+        let sub = robot::PERIOD / robot::SUBSTEPS as f64;
+        let first = robot::drive_for(caster, self.pose, previous_v, previous_omega, sub * late as f64, late);
+        if first.stalled || late == robot::SUBSTEPS {
+            return first;
+        }
+        let rest = robot::SUBSTEPS - late;
+        let second = robot::drive_for(caster, first.pose, v, omega, sub * rest as f64, rest);
+        robot::Motion {
+            pose: second.pose,
+            stalled: second.stalled,
+            distance: first.distance + second.distance,
+        }
+    }
+
     /// Drives (v, omega) for one 0.2 s period and scores the step.
     pub fn step(&mut self, v: f64, omega: f64) -> Transition {
         let before = self.shaping_distance();
-        let motion = self.config.integrator.drive(self.worlds[self.world].caster(), self.pose, v, omega);
+        let motion = self.drive(v, omega);
         self.pose = motion.pose;
         self.path_length += motion.distance;
         self.steps += 1;
@@ -416,26 +442,50 @@ mod tests {
     }
 
     #[test]
-    fn laser_noise_and_dropout_models() {
+    fn randomised_episodes_get_noise_errors_and_a_speed_limit_and_evaluation_gets_none() {
         let start = [3.0, 2.0, 0.0];
         let clean = {
             let mut env = Env::new(room(), EpisodeConfig::evaluation(), 1);
             env.reset_to(0, start, [1.0, 1.0]);
             env.scan().to_vec()
         };
-        let noisy_config = |noise| EpisodeConfig { noise, ..EpisodeConfig::evaluation() };
-        let mut env = Env::new(room(), noisy_config(LaserNoise { range_std: 0.05, dropout: 0.0 }), 1);
+        assert_eq!(clean.iter().filter(|r| !r.is_finite()).count(), 0, "off by default");
+        let fixed = |range_std: f64, error_rate: f64, speed: f64| Domain {
+            range_std: [range_std; 2],
+            error_rate: [error_rate; 2],
+            speed_limit: [speed; 2],
+            ..Domain::OFF
+        };
+        let config = |domain| EpisodeConfig { domain, ..EpisodeConfig::evaluation() };
+        let mut env = Env::new(room(), config(fixed(0.05, 0.0, robot::MAX_LINEAR)), 1);
         env.reset_to(0, start, [1.0, 1.0]);
-        let noisy = env.scan().to_vec();
-        let errors: Vec<f64> = noisy.iter().zip(&clean).map(|(a, b)| f64::from(a - b)).collect();
+        let errors: Vec<f64> = env.scan().iter().zip(&clean).map(|(a, b)| f64::from(a - b)).collect();
         let mean = errors.iter().sum::<f64>() / errors.len() as f64;
         let std = (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / errors.len() as f64).sqrt();
         assert!(mean.abs() < 0.01 && (std - 0.05).abs() < 0.005, "mean {mean} std {std}");
-        let mut env = Env::new(room(), noisy_config(LaserNoise { range_std: 0.0, dropout: 0.25 }), 1);
+        let mut env = Env::new(room(), config(fixed(0.0, 0.25, 0.3)), 1);
         env.reset_to(0, start, [1.0, 1.0]);
         let dropped = env.scan().iter().filter(|r| r.is_nan()).count();
         assert!((230..310).contains(&dropped), "{dropped} of 1080 dropped at p = 0.25");
-        assert_eq!(clean.iter().filter(|r| r.is_nan()).count(), 0, "off by default");
+        // At a 0.3 m/s limit a 0.7 m/s command covers 0.06 m in 0.2 s.
+        env.step(0.7, 0.0);
+        assert!((env.pose()[0] - 3.06).abs() < 1e-9, "{:?}", env.pose());
+    }
+
+    #[test]
+    fn latency_lets_the_previous_command_drive_the_first_sub_steps() {
+        let late = Domain { latency_substeps: [4, 4], ..Domain::OFF };
+        let mut env = Env::new(room(), EpisodeConfig { domain: late, ..EpisodeConfig::evaluation() }, 1);
+        env.reset_to(0, [1.0, 2.0, 0.0], [5.0, 2.0]);
+        // Step 1: stopped for 4 of 10 sub-steps (the previous command of a new episode is
+        // zero), then 0.5 m/s for 0.12 s.
+        env.step(0.5, 0.0);
+        assert!((env.pose()[0] - 1.06).abs() < 1e-9, "{:?}", env.pose());
+        // Step 2: 0.5 m/s throughout (the previous command is the same): 0.1 m more; then a
+        // stop still moves 4 sub-steps (0.04 m).
+        env.step(0.5, 0.0);
+        env.step(0.0, 0.0);
+        assert!((env.pose()[0] - 1.2).abs() < 1e-9, "{:?}", env.pose());
     }
 
     #[test]

@@ -5,6 +5,7 @@
 
 pub mod batch;
 pub mod distance;
+pub mod domain;
 pub mod env;
 pub mod grid;
 pub mod navigation;

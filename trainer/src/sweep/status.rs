@@ -123,7 +123,7 @@ mod tests {
         write_state(&task_dir(3), &TaskState::Done).unwrap();
         std::fs::write(task_dir(3).join("policy-f32.postcard"), b"x").unwrap();
         write_state(&task_dir(4), &TaskState::Stopped { iteration: 3 }).unwrap();
-        std::fs::write(task_dir(4).join("rl").join(crate::rl::run::CHECKPOINT), b"RINAVCKPgarbage").unwrap();
+        std::fs::write(task_dir(4).join("rl").join(crate::rl::run::CHECKPOINT), b"RINAVCK2garbage").unwrap();
         let rows = status(dir.path()).unwrap();
         assert_eq!(rows[0].status, Status::NotStarted);
         assert_eq!(rows[1].status, Status::Running);

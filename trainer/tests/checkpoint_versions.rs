@@ -1,0 +1,27 @@
+//! Checkpoints written by older versions of the trainer still resume.
+
+use trainer::rl::checkpoint::Checkpoint;
+use trainer::sim::domain::Domain;
+
+/// The shipped default's run, written in format version 1 (before domain randomisation).
+#[test]
+fn the_shipped_version_1_checkpoint_migrates_with_randomisation_off_and_re_encodes_as_version_2() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/checkpoint.bin");
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"RINAVCK1", "the shipped file is version 1");
+    let old = Checkpoint::from_bytes(&bytes).unwrap();
+    // What results/c1000+CPO/config.json says the run was.
+    let config: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/config.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    assert_eq!(serde_json::to_value(&old.config.maps).unwrap(), config["maps"]);
+    assert_eq!(old.config.seed, config["seed"].as_u64().unwrap());
+    assert_eq!(old.config.hidden, vec![1000, 300, 100]);
+    assert_eq!(old.iteration, 450);
+    assert_eq!(old.config.domain, Domain::OFF);
+    let again = Checkpoint::from_bytes(&old.to_bytes().unwrap()).unwrap();
+    assert_eq!(&old.to_bytes().unwrap()[..8], b"RINAVCK2");
+    assert_eq!(again, old);
+}

@@ -1,6 +1,7 @@
 //! Learning end to end on a tiny configuration: expert demonstrations, behaviour cloning,
 //! export, then CPO from the IL policy (the paper's reinforced imitation), and a killed run
-//! resumed to the same result as an uninterrupted one.
+//! resumed to the same result as an uninterrupted one, with the real robot's imperfections
+//! randomised (so that their draws are part of what a resume must reproduce).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -27,6 +28,7 @@ fn tiny(iterations: usize) -> RlConfig {
         fisher_subsample: 2,
         checkpoint_every: 1,
         seed: 9,
+        domain: trainer::sim::domain::Domain::REAL_ROBOT,
         ..RlConfig::default()
     }
 }

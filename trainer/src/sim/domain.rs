@@ -45,11 +45,13 @@ impl Domain {
     };
 
     /// A real TurtleBot2 with a UTM-30LX, as the building recipe trains for: noise up to the
-    /// sensor's 30 mm accuracy read as 2 sigma, up to 0.5% error and 0.5% missing beams,
-    /// up to 60 ms of latency (three 20 ms sub-steps), speed limits from 0.5 m/s up.
+    /// sensor's 30 mm accuracy read as 2 sigma, up to 0.1% error beams (each pools its whole
+    /// 5 deg sector to 0 m, so at most about 0.7 sectors of 36 per scan read a phantom
+    /// obstacle), up to 0.5% missing beams, up to 60 ms of latency (three 20 ms sub-steps),
+    /// speed limits from 0.5 m/s up.
     pub const REAL_ROBOT: Domain = Domain {
         range_std: [0.0, 0.015],
-        error_rate: [0.0, 0.005],
+        error_rate: [0.0, 0.001],
         no_return_rate: [0.0, 0.005],
         latency_substeps: [0, 3],
         speed_limit: [0.5, MAX_LINEAR],
@@ -139,7 +141,7 @@ mod tests {
         let draws: Vec<Imperfections> = (0..2000).map(|_| d.draw(&mut rng)).collect();
         for i in &draws {
             assert!((0.0..=0.015).contains(&i.range_std) && (0.5..=MAX_LINEAR).contains(&i.speed_limit));
-            assert!(i.error_rate <= 0.005 && i.no_return_rate <= 0.005 && i.latency_substeps <= 3);
+            assert!(i.error_rate <= 0.001 && i.no_return_rate <= 0.005 && i.latency_substeps <= 3);
         }
         // Uniform: every latency from 0 to 3 about a quarter of the time.
         for k in 0..=3 {

@@ -99,3 +99,24 @@ fn bench_sim_reports_the_documented_keys() {
         assert!(json[key].as_f64().is_some_and(|v| v > 0.0), "{key}: {json}");
     }
 }
+
+#[test]
+fn eval_on_a_map_without_free_space_or_an_unknown_family_names_what_was_given() {
+    let dir = temp_dir("no-room");
+    // A 4 x 4 cell map, all black: nowhere to stand.
+    let mut pgm = b"P5\n4 4\n255\n".to_vec();
+    pgm.extend([0u8; 16]);
+    std::fs::write(dir.join("wall.pgm"), pgm).unwrap();
+    let yaml = dir.join("wall.yaml");
+    std::fs::write(&yaml, "image: wall.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        .unwrap();
+    let policy = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/default-int8.postcard");
+    let out = trainer(&["eval", "--policy", policy, "--maps", yaml.to_str().unwrap(), "--episodes", "1"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains(yaml.to_str().unwrap()) && stderr.contains("no start/target pair"), "{stderr}");
+    let out = trainer(&["eval", "--policy", policy, "--maps", "house-x", "--episodes", "1"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("house-SEED"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -122,7 +122,8 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     let mut all: Vec<Evaluated> = Vec::new();
     for name in &maps {
         let world = world(name)?;
-        let pairs = map_pairs(name, &world, args.pairs.as_deref())?;
+        // Name the map as it was given (a file's path), whatever went wrong with its pairs.
+        let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
         let config = args.episode_config();
         let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
         let episodes =

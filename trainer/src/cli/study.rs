@@ -38,7 +38,7 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
     let mut maps = Vec::new();
     for name in crate::maps::validation::expand(&args.maps) {
         let world = world(&name)?;
-        let mut pairs = map_pairs(&name, &world, None)?;
+        let mut pairs = map_pairs(&name, &world, None).map_err(|e| format!("{name}: {e}"))?;
         pairs.truncate(args.episodes);
         maps.push((name, world, pairs));
     }

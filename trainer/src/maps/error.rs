@@ -95,8 +95,9 @@ impl fmt::Display for MapError {
             }
             MapError::UnknownMap { name } => write!(
                 f,
-                "`{name}` is neither a built-in map ({}), a generated map (rooms-SEED, clutter-SEED, maze-SEED) nor a YAML file",
-                super::builtin::BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
+                "`{name}` is neither a built-in map ({}), a generated map ({}) nor a YAML file",
+                super::builtin::BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", "),
+                super::generate::Family::ALL.map(|f| format!("{}-SEED", f.name())).join(", ")
             ),
         }
     }

@@ -88,7 +88,8 @@ pub struct Limited {
     pub v: f32,
     /// Angular speed sent, rad/s.
     pub omega: f32,
-    /// Free arc length ahead (or behind, reversing) found in the scan, m.
+    /// Free arc length ahead (or behind, reversing) found in the scan, m: infinity when no
+    /// return lies within the distance that matters at the asked speed.
     pub free: f32,
     /// Whether the command was changed.
     pub intervened: bool,
@@ -157,6 +158,10 @@ pub fn limit(config: &SafetyConfig, scan: &[f32], v: f32, omega: f32) -> Limited
     let curvature = omega / v;
     let r = if libm::fabsf(curvature) < 1e-3 { None } else { Some(1.0 / curvature) };
     let backwards = v < 0.0;
+    // A return farther from the centre than the footprint plus the stopping distance at the
+    // asked speed cannot lower it (the arc to a point is at least the straight distance minus
+    // the radius); the laser is `laser_offset` from the centre. Those beams need no geometry.
+    let reach = config.stopping_distance(libm::fabsf(v)) + config.radius + libm::fabsf(config.laser_offset);
     let mut free = f32::INFINITY;
     let mut invalid = 0usize;
     for (k, &range) in scan.iter().enumerate() {
@@ -166,7 +171,7 @@ pub fn limit(config: &SafetyConfig, scan: &[f32], v: f32, omega: f32) -> Limited
             invalid += 1;
             continue;
         }
-        if range == f32::INFINITY {
+        if range > reach {
             continue;
         }
         let angle = config.first_beam + k as f32 * config.increment;
@@ -225,8 +230,9 @@ mod tests {
         // v = 0.6 (sqrt(0.0625 + 2 (0.793 - 0.05) / 0.6) - 0.25) = 0.6 (1.5943 - 0.25) = 0.8066,
         // above 0.7: a 0.7 m/s command passes unchanged ...
         let scan = one_return(0.0, 1.0);
+        assert!((free_over_all_beams(&c, &scan, 0.7, 0.0) - 0.793).abs() < 1e-4);
         let l = limit(&c, &scan, 0.7, 0.0);
-        assert!(!l.intervened && (l.free - 0.793).abs() < 1e-4, "{l:?}");
+        assert!(!l.intervened && l.v == 0.7, "{l:?}");
         // ... at 0.6 m: free 0.393, v = 0.6 (sqrt(0.0625 + 1.1433) - 0.25) = 0.6 x 0.8480 = 0.5088.
         let l = limit(&c, &one_return(0.0, 0.6), 0.7, 0.0);
         assert!(l.intervened && (l.v - 0.5088).abs() < 1e-3, "{l:?}");
@@ -258,8 +264,8 @@ mod tests {
         assert_eq!(free_arc(p, Some(-1.0), c.radius), f32::INFINITY);
         assert_eq!(free_arc(p, None, c.radius), f32::INFINITY);
         // Through the scan: beam at 45 deg, sqrt(2) m.
-        let l = limit(&c, &one_return(PI / 4.0, core::f32::consts::SQRT_2), 0.5, 0.5);
-        assert!((l.free - expected).abs() < 2e-3, "{l:?}");
+        let scan = one_return(PI / 4.0, core::f32::consts::SQRT_2);
+        assert!((free_over_all_beams(&c, &scan, 0.5, 0.5) - expected).abs() < 2e-3);
     }
 
     /// The first arc length at which the centre, stepped along the arc in f64 every 0.1 mm,
@@ -305,6 +311,46 @@ mod tests {
             }
         }
         assert!(checked > 250, "{checked}");
+    }
+
+    /// The free arc over every beam, without the reach shortcut.
+    fn free_over_all_beams(c: &SafetyConfig, scan: &[f32], v: f32, omega: f32) -> f32 {
+        let curvature = omega / v;
+        let r = if libm::fabsf(curvature) < 1e-3 { None } else { Some(1.0 / curvature) };
+        let mut free = f32::INFINITY;
+        for (k, &range) in scan.iter().enumerate() {
+            if range.is_finite() && range > HOKUYO_ERROR_CODE_LIMIT_M {
+                let angle = c.first_beam + k as f32 * c.increment;
+                let x = c.laser_offset + range * libm::cosf(angle);
+                let p =
+                    if v < 0.0 { [-x, range * libm::sinf(angle)] } else { [x, range * libm::sinf(angle)] };
+                free = free.min(free_arc(p, r, c.radius));
+            }
+        }
+        free
+    }
+
+    #[test]
+    fn skipping_far_returns_changes_no_command() {
+        // Rooms of random walls: ranges 0.1-4 m, smooth along the scan.
+        let c = SafetyConfig::KOBUKI;
+        let mut state = 12345u32;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32
+        };
+        for _ in 0..200 {
+            let (base, wave, phase) = (0.1 + 3.0 * next(), 1.5 * next(), 6.0 * next());
+            let scan: [f32; BEAMS] =
+                core::array::from_fn(|k| (base + wave * libm::sinf(k as f32 * 0.01 + phase)).max(0.05));
+            let (v, omega) = (1.4 * next() - 0.4, 3.0 * next() - 1.5);
+            let l = limit(&c, &scan, v, omega);
+            let allowed = c.speed_for(free_over_all_beams(&c, &scan, v, omega));
+            let expected = libm::fabsf(v).min(allowed);
+            assert!((libm::fabsf(l.v) - expected).abs() < 1e-5, "v {v} omega {omega}: {l:?} vs {expected}");
+        }
     }
 
     #[test]

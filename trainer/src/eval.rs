@@ -84,6 +84,23 @@ impl EpisodeRun {
     pub fn path(&self) -> Vec<[f64; 2]> {
         self.poses.iter().map(|p| [p[0], p[1]]).collect()
     }
+
+    /// The episode as drawn on a map: its path, and where it crashed.
+    pub fn trace(&self, pair: Pair) -> EpisodeTrace {
+        let path = self.path();
+        let crashes = if self.outcome == Outcome::Crash {
+            path.last().copied().into_iter().collect()
+        } else {
+            Vec::new()
+        };
+        EpisodeTrace {
+            start: pair.start,
+            target: pair.target,
+            path,
+            outcome: trace_outcome(self.outcome),
+            crashes,
+        }
+    }
 }
 
 /// The controller's laser safety field for the simulated laser `laser`: the Kobuki's field
@@ -136,7 +153,7 @@ pub fn run_policy(
     }
 }
 
-pub(crate) fn trace_outcome(outcome: Outcome) -> TraceOutcome {
+fn trace_outcome(outcome: Outcome) -> TraceOutcome {
     match outcome {
         Outcome::Success => TraceOutcome::Success,
         Outcome::Crash => TraceOutcome::Crash,
@@ -161,28 +178,16 @@ pub fn evaluate_map(
         .iter()
         .map(|&pair| {
             let run = run_policy(policy, &mut env, pair, safety_field);
-            let (outcome, path) = (run.outcome, run.path());
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});
             let expert_measure = (reference.outcome == Outcome::Success)
                 .then_some((reference.path_length, reference.steps as f64 * PERIOD));
-            let crashes = if outcome == Outcome::Crash {
-                path.last().copied().into_iter().collect()
-            } else {
-                Vec::new()
-            };
             Evaluated {
-                outcome,
+                outcome: run.outcome,
                 policy: policy_measure,
                 expert: expert_measure,
-                trace: EpisodeTrace {
-                    start: pair.start,
-                    target: pair.target,
-                    path,
-                    outcome: trace_outcome(outcome),
-                    crashes,
-                },
+                trace: run.trace(pair),
                 interventions: run.interventions,
             }
         })

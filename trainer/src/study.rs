@@ -16,7 +16,7 @@
 //! turn command changing sign at least 10 times (stuck, hesitating between two ways), and
 //! `wandering` otherwise (it kept moving and never got there).
 
-use crate::eval::{EpisodeRun, run_policy, trace_outcome};
+use crate::eval::{EpisodeRun, run_policy};
 use crate::maps::episodes::EpisodeTrace;
 use crate::sim::env::{Env, EpisodeConfig, Outcome};
 use crate::sim::pairs::Pair;
@@ -218,20 +218,9 @@ pub fn study(
             let run = run_policy(policy, &mut env, pair, safety_field);
             let Some(failure) = classify(&worlds[0], &run) else { continue };
             *counts.entry(failure).or_default() += 1;
-            out.examples.entry(failure).or_insert_with(|| Example {
-                map: name.clone(),
-                trace: EpisodeTrace {
-                    start: pair.start,
-                    target: pair.target,
-                    path: run.path(),
-                    outcome: trace_outcome(run.outcome),
-                    crashes: (run.outcome == Outcome::Crash)
-                        .then(|| run.path().last().copied())
-                        .flatten()
-                        .into_iter()
-                        .collect(),
-                },
-            });
+            out.examples
+                .entry(failure)
+                .or_insert_with(|| Example { map: name.clone(), trace: run.trace(pair) });
         }
     }
     out

@@ -39,6 +39,16 @@ pub struct RlStage {
     pub domain: Domain,
 }
 
+impl RlStage {
+    /// The training maps, short: the list, or its first three and a count.
+    pub fn maps_summary(&self) -> String {
+        match self.maps {
+            maps if maps.len() <= 4 => maps.join(","),
+            maps => format!("{} and {} more", maps[..3].join(","), maps.len() - 3),
+        }
+    }
+}
+
 /// A model of Table II.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Recipe {
@@ -276,14 +286,6 @@ impl Recipe {
     /// Hidden widths: the paper's 1000-300-100 tanh, or V2R's 3 x 512 ReLU.
     pub fn hidden(&self) -> Vec<usize> {
         if self.v2r { vec![512, 512, 512] } else { vec![1000, 300, 100] }
-    }
-
-    /// Its RL stage's training maps, short: the list, or its first three and a count.
-    pub fn maps_summary(stage: &RlStage) -> String {
-        match stage.maps {
-            maps if maps.len() <= 4 => maps.join(","),
-            maps => format!("{} and {} more", maps[..3].join(","), maps.len() - 3),
-        }
     }
 
     /// The RL settings of this recipe, before any `--set`.

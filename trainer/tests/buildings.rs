@@ -4,9 +4,7 @@
 use trainer::maps::connectivity::free_space;
 use trainer::maps::generate::{Family, generate};
 use trainer::sim::Cell;
-
-/// Kobuki radius, metres (docs/kobuki-protocol.md: 0.354 m wide).
-const KOBUKI_RADIUS: f64 = 0.177;
+use trainer::sim::robot::RADIUS;
 
 #[test]
 fn building_maps_are_slam_like_connected_and_deterministic() {
@@ -24,7 +22,7 @@ fn building_maps_are_slam_like_connected_and_deterministic() {
             assert!(count(Cell::Unknown) / cells > 0.1, "{}: unknown share", map.name);
             assert_eq!(grid.cell(0, 0), Some(Cell::Unknown), "{}: the corner is outside", map.name);
             // The largest region the robot fits in holds most of the free floor.
-            let space = free_space(grid, KOBUKI_RADIUS);
+            let space = free_space(grid, RADIUS);
             let drivable = space.region_cells as f64 * grid.resolution().powi(2) / (w * h);
             eprintln!("{}: connected {:.3}, drivable {drivable:.3}", map.name, space.connected_fraction());
             assert!(space.connected_fraction() > 0.98, "{}: {}", map.name, space.connected_fraction());

@@ -2,7 +2,7 @@
 
 use crate::rl::run::Progress;
 use crate::rl::settings::Setting;
-use crate::zoo::{Budget, RECIPES, Recipe, find};
+use crate::zoo::{Budget, RECIPES, find};
 use std::path::PathBuf;
 
 /// `trainer zoo`.
@@ -51,7 +51,7 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
                     s.algorithm,
                     s.reward,
                     s.collision_penalty,
-                    Recipe::maps_summary(&s)
+                    s.maps_summary()
                 )
             });
             let arch = if r.v2r { "V2R" } else { "paper" };

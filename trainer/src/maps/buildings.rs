@@ -20,6 +20,7 @@
 use super::connectivity::DiscStencil;
 use super::draw::{Shape, cells_in, fill};
 use super::generate::{Area, Dice, Partition, RESOLUTION, RoomRules, noisy_blob, partition};
+use crate::sim::robot::RADIUS;
 use crate::sim::{Cell, Grid};
 use std::f64::consts::TAU;
 
@@ -246,14 +247,11 @@ pub(crate) fn house(dice: &mut Dice) -> Grid {
     grid
 }
 
-/// Kobuki radius, metres (docs/kobuki-protocol.md: 0.354 m wide).
-const ROBOT_RADIUS: f64 = 0.177;
-
 /// Makes unknown every free cell the robot could stand on that lies outside the largest region
 /// it can drive in.
 fn unknown_beyond_reach(grid: &mut Grid) {
-    let collides = super::connectivity::collision_mask(grid, ROBOT_RADIUS);
-    let space = super::connectivity::free_space(grid, ROBOT_RADIUS);
+    let collides = super::connectivity::collision_mask(grid, RADIUS);
+    let space = super::connectivity::free_space(grid, RADIUS);
     let width = grid.width();
     for (k, (&collides, &reached)) in collides.iter().zip(&space.region).enumerate() {
         if !collides && !reached {

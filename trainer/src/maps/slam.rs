@@ -143,8 +143,8 @@ mod tests {
             .filter(|&k| clean.cells()[k] == Cell::Occupied && grid.cells()[k] == Cell::Free)
             .count();
         assert!(opened > 0, "gaps");
-        // The Kobuki (radius 0.177 m) still reaches both halves: one connected region.
-        let space = free_space(&grid, 0.177);
+        // The Kobuki still reaches both halves: one connected region.
+        let space = free_space(&grid, crate::sim::robot::RADIUS);
         assert!(space.connected_fraction() > 0.99, "{}", space.connected_fraction());
     }
 }

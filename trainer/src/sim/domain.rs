@@ -62,7 +62,8 @@ impl Domain {
         *self == Domain::OFF
     }
 
-    /// One episode's imperfections.
+    /// One episode's imperfections. Only ranges that vary consume randomness, so
+    /// [`Domain::OFF`] draws [`Imperfections::NONE`] without touching `rng`.
     pub fn draw(&self, rng: &mut impl Rng) -> Imperfections {
         let mut uniform = |[lo, hi]: [f64; 2]| if hi > lo { rng.random_range(lo..=hi) } else { lo };
         let range_std = uniform(self.range_std);

@@ -187,12 +187,8 @@ impl Env {
         self.path_length = 0.0;
         self.crashed = false;
         self.last_command = (0.0, 0.0);
-        // Drawn only when randomised, so that an evaluation's episodes use no randomness.
-        self.imperfections = if self.config.domain.is_off() {
-            Imperfections::NONE
-        } else {
-            self.config.domain.draw(&mut self.rng)
-        };
+        // A range that does not vary draws no randomness: an evaluation's episodes use none.
+        self.imperfections = self.config.domain.draw(&mut self.rng);
         self.field = match self.config.reward {
             RewardKind::ShortestPath => Some(DistanceToTarget::new(self.worlds[world].navigation(), target)),
             _ => None,

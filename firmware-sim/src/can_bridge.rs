@@ -1,11 +1,11 @@
-//! The host end of the controller's CAN mapping (`policy_core::can`), generic over the
+//! The host end of the controller's CAN mapping (`controller::can`), generic over the
 //! `embedded-can` blocking trait: Linux SocketCAN plugs in with the `socketcan` feature
 //! ([`open_socketcan`]), tests plug in a mock bus.
 
+use controller::can::tunnel::{Direction, TunnelError, TunnelReceiver, TunnelSender};
+use controller::can::{CanError, Goal, Message, NO_DISTANCE, Status, decode, encode};
+use controller::{Cycle, State};
 use embedded_can::blocking::Can;
-use policy_core::can::tunnel::{Direction, TunnelError, TunnelReceiver, TunnelSender};
-use policy_core::can::{CanError, Goal, Message, NO_DISTANCE, Status, decode, encode};
-use policy_core::controller::{Cycle, State};
 
 /// Why a bridge operation failed.
 #[derive(Debug)]

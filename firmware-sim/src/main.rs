@@ -1,11 +1,11 @@
 //! `firmware-sim`: command-line front end.
 
 use clap::{Parser, Subcommand};
+use controller::safety::SafetyConfig;
 use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
 use firmware_sim::{WeightsFile, compare, infer, pil, synthetic, tools};
-use policy_core::controller::safety::SafetyConfig;
 use std::io;
 use std::io::Read;
 use std::path::PathBuf;
@@ -270,7 +270,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Kobuki(KobukiCommand::Decode { raw }) => {
             let input = stdin_bytes()?;
-            let bytes = if raw { input } else { tools::parse_hex(&String::from_utf8_lossy(&input))? };
+            let bytes = if raw { input } else { tools::parse_hex(&input)? };
             for value in tools::kobuki_decode(&bytes) {
                 println!("{value}");
             }

@@ -1,10 +1,10 @@
 //! Protocol tools for people debugging a real robot: the base control packet of a velocity,
 //! a JSON dump of a Kobuki byte stream, and a JSON dump of a SCIP 2.0 reply.
 
-use policy_core::kobuki::{
+use kobuki_protocol::{
     self, BaseControl, Command, Dropped, Event, Feedback, PacketFinder, Resync, VersionWord,
 };
-use policy_core::scip;
+use scip2 as scip;
 use serde_json::{Value, json};
 
 /// Hex, two digits per byte, space-separated.
@@ -12,26 +12,62 @@ pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02X}")).collect::<Vec<_>>().join(" ")
 }
 
+/// Why an input is not hex text.
+#[derive(Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HexError {
+    /// The input is not UTF-8 text at all: most likely a binary capture.
+    NotText {
+        /// Offset of the first byte that is not UTF-8.
+        offset: usize,
+    },
+    /// A character that is not a hex digit, whitespace or a `0x` prefix.
+    NotHex {
+        /// The character.
+        character: char,
+        /// Its position among the hex digits, from 0.
+        digit: usize,
+    },
+    /// An odd number of hex digits.
+    OddLength {
+        /// Digits read.
+        digits: usize,
+    },
+}
+
+impl std::fmt::Display for HexError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            HexError::NotText { offset } => write!(
+                f,
+                "the input is not hex text (byte {offset} is not UTF-8); for a binary capture use --raw"
+            ),
+            HexError::NotHex { character, digit } => write!(f, "{character:?} at digit {digit} is not hex"),
+            HexError::OddLength { digits } => write!(f, "an odd number of hex digits ({digits})"),
+        }
+    }
+}
+
+impl std::error::Error for HexError {}
+
 /// Parses hex digits separated by any whitespace (and optional `0x` prefixes).
-pub fn parse_hex(text: &str) -> Result<Vec<u8>, String> {
+pub fn parse_hex(input: &[u8]) -> Result<Vec<u8>, HexError> {
+    let text = std::str::from_utf8(input).map_err(|e| HexError::NotText { offset: e.valid_up_to() })?;
     let digits: String =
         text.split_whitespace().map(|w| w.trim_start_matches("0x").trim_start_matches("0X")).collect();
-    if !digits.len().is_multiple_of(2) {
-        return Err(format!("an odd number of hex digits ({})", digits.len()));
-    }
-    (0..digits.len())
-        .step_by(2)
-        .map(|i| {
-            u8::from_str_radix(&digits[i..i + 2], 16).map_err(|_| format!("not hex: {:?}", &digits[i..i + 2]))
-        })
-        .collect()
+    // `hex` reports an odd byte length before a bad character, and counts bytes, not
+    // characters: name the first character that is not a digit, if any, by its position.
+    hex::decode(&digits).map_err(|_| match digits.chars().enumerate().find(|(_, c)| !c.is_ascii_hexdigit()) {
+        Some((digit, character)) => HexError::NotHex { character, digit },
+        None => HexError::OddLength { digits: digits.len() },
+    })
 }
 
 /// The base control of (v m/s, omega rad/s), as the reference driver computes it, and its
 /// packet.
 pub fn kobuki_encode(v: f64, omega: f64) -> (BaseControl, Vec<u8>) {
-    let control = kobuki::velocity_commands(v, omega);
-    let mut out = [0u8; kobuki::MAX_COMMAND_PACKET_LEN];
+    let control = kobuki_protocol::velocity_commands(v, omega);
+    let mut out = [0u8; kobuki_protocol::MAX_COMMAND_PACKET_LEN];
     let n = Command::BaseControl(control).encode(&mut out).expect("a base control always fits");
     (control, out[..n].to_vec())
 }
@@ -144,8 +180,8 @@ mod tests {
         assert_eq!((control.speed, control.radius), (380, 428));
         let xor = [0x06u8, 0x01, 0x04, 0x7C, 0x01, 0xAC, 0x01].iter().fold(0, |a, b| a ^ b);
         assert_eq!(bytes, [0xAA, 0x55, 0x06, 0x01, 0x04, 0x7C, 0x01, 0xAC, 0x01, xor]);
-        assert_eq!(parse_hex("aa 55\n0x06 01").unwrap(), [0xAA, 0x55, 0x06, 0x01]);
-        assert!(parse_hex("a").is_err() && parse_hex("zz").is_err());
+        assert_eq!(parse_hex(b"aa 55\n0x06 01").unwrap(), [0xAA, 0x55, 0x06, 0x01]);
+        assert!(parse_hex(b"a").is_err() && parse_hex(b"zz").is_err());
     }
 
     #[test]

@@ -1,16 +1,16 @@
 //! The CAN mapping end to end: goal, heartbeat and the Kobuki byte tunnel between the host
 //! bridge and the controller, over a mock bus; and over Linux vcan where it exists.
 
+use controller::Controller;
+use controller::can::tunnel::{Direction, TunnelReceiver, TunnelSender};
+use controller::can::{Message, decode, encode};
 use embedded_can::{Frame, Id};
 use firmware_sim::can_bridge::{HostBridge, is_driving, status_of};
 use firmware_sim::sil::kobuki::VirtualKobuki;
+use navsim::sim::Grid;
+use navsim::sim::raycast::RayCaster;
 use policy_core::Policy;
-use policy_core::can::tunnel::{Direction, TunnelReceiver, TunnelSender};
-use policy_core::can::{Message, decode, encode};
-use policy_core::controller::Controller;
 use std::collections::VecDeque;
-use trainer::sim::Grid;
-use trainer::sim::raycast::RayCaster;
 
 #[derive(Clone, Debug, PartialEq)]
 struct MockFrame {

@@ -2,13 +2,14 @@
 
 use firmware_sim::sil::hokuyo::VirtualHokuyo;
 use firmware_sim::sil::kobuki::VirtualKobuki;
+use navsim::sim::Grid;
+use navsim::sim::raycast::RayCaster;
 use serde_json::Value;
 use std::io::Write;
-use std::process::{Command, Stdio};
-use trainer::sim::Grid;
-use trainer::sim::raycast::RayCaster;
+use std::process::{Command, Output, Stdio};
 
-fn run(args: &[&str], stdin: &[u8]) -> (bool, Vec<Value>) {
+/// Runs `firmware-sim ARGS` with `stdin`.
+fn firmware_sim(args: &[&str], stdin: &[u8]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_firmware-sim"))
         .args(args)
         .stdin(Stdio::piped())
@@ -17,7 +18,12 @@ fn run(args: &[&str], stdin: &[u8]) -> (bool, Vec<Value>) {
         .spawn()
         .unwrap();
     child.stdin.take().unwrap().write_all(stdin).unwrap();
-    let out = child.wait_with_output().unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// Whether the command succeeded, and its stdout's JSON lines.
+fn run(args: &[&str], stdin: &[u8]) -> (bool, Vec<Value>) {
+    let out = firmware_sim(args, stdin);
     let lines =
         String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     (out.status.success(), lines)
@@ -27,7 +33,7 @@ fn room() -> RayCaster {
     let mut grid = Grid::free(80, 80, 0.05, [-2.0, -2.0]);
     for k in 0..80 {
         for (i, j) in [(k, 0), (k, 79), (0, k), (79, k)] {
-            grid.set(i, j, trainer::sim::Cell::Occupied);
+            grid.set(i, j, navsim::sim::Cell::Occupied);
         }
     }
     RayCaster::new(grid)
@@ -53,6 +59,32 @@ fn kobuki_decode_reads_hex_with_garbage_and_prints_every_field() {
     assert_eq!(basic["left_encoder"], 93);
     let (ok, raw) = run(&["kobuki", "decode", "--raw"], &base.output);
     assert!(ok && raw.len() == 3);
+}
+
+/// Runs `firmware-sim kobuki decode` (hex mode) on `stdin`: its exit code, and stderr.
+fn decode_hex(stdin: &[u8]) -> (Option<i32>, String) {
+    let out = firmware_sim(&["kobuki", "decode"], stdin);
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn kobuki_decode_rejects_binary_and_malformed_hex_with_a_sentence_not_a_panic() {
+    // A binary capture given without --raw: the feedback packets hold bytes >= 0x80, which
+    // are not UTF-8 (the old parser sliced a lossy string at byte offsets and panicked).
+    let mut base = VirtualKobuki::new([0.0, 0.0, 0.0]);
+    base.advance(20, &room());
+    let binary = [&[0xAAu8, 0x55, 0xC3, 0xE9][..], &base.output].concat();
+    let (code, stderr) = decode_hex(&binary);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("not hex text") && stderr.contains("--raw"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // Multi-byte UTF-8 among hex digits, an odd digit count.
+    let (code, stderr) = decode_hex("AA 55 é0".as_bytes());
+    assert_eq!(code, Some(1));
+    assert!(stderr.contains("'é' at digit 4 is not hex"), "{stderr}");
+    let (code, stderr) = decode_hex(b"AA 5");
+    assert_eq!(code, Some(1));
+    assert!(stderr.contains("odd number of hex digits (3)"), "{stderr}");
 }
 
 #[test]

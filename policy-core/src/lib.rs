@@ -14,11 +14,13 @@
 //!   requantisation as in TFLite Micro / CMSIS-NN, tanh by an interpolated table) and the
 //!   quantiser that produces it;
 //! - [`policy`]: a decoded model plus its observation config: scan and target in, (v, omega) out;
-//! - [`can`]: the controller's CAN mapping (goal, command, status, Kobuki tunnel) over `embedded-can`.
-//! - [`kobuki`]: the Kobuki base's serial protocol: packet framing, every command and feedback
-//!   sub-payload, a resynchronising packet finder, (v, omega) -> (speed, radius), odometry.
-//! - [`scip`]: Hokuyo SCIP 2.0 for the UTM-30LX laser: validated commands, a streaming
-//!   decoder of `GD`/`MD` replies into checked 1080-beam scans in metres, typed errors.
+//! - [`robot`]: the Kobuki's footprint, speed limits, control period and goal tolerance, the
+//!   one source the simulator and the controller share.
+//!
+//! The device drivers and the control loop are crates of their own, so that the runtime
+//! builds without them: `kobuki-protocol` (the base's serial protocol), `scip2` (the laser's
+//! SCIP 2.0) and `controller` (the 5 Hz loop that joins them with this runtime, and the CAN
+//! mapping).
 //!
 //! Design goals, in order: (1) never act on bad data: every failure is a typed error,
 //! (2) bounded memory and time known at compile time, (3) bit-identical int8 results on every
@@ -28,15 +30,12 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod can;
-pub mod controller;
 pub mod crc32;
-pub mod kobuki;
 pub mod mlp;
 pub mod obs;
 pub mod policy;
 pub mod quant;
-pub mod scip;
+pub mod robot;
 pub mod weights;
 
 pub use mlp::Workspace;

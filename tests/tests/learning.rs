@@ -28,14 +28,14 @@ fn tiny(iterations: usize) -> RlConfig {
         fisher_subsample: 2,
         checkpoint_every: 1,
         seed: 9,
-        domain: trainer::sim::domain::Domain::REAL_ROBOT,
+        domain: navsim::sim::domain::Domain::REAL_ROBOT,
         ..RlConfig::default()
     }
 }
 
 /// IL on a few expert trajectories, written as an f32 weights file.
 fn il_policy(path: &Path) {
-    let world = trainer::cli::world("simple").unwrap();
+    let world = navsim::maps::resolve_world("simple").unwrap();
     let (data, _) = record(Arc::new(vec![world]), ObsConfig::PAPER, 4, 3, true).unwrap();
     let mut net =
         Mlp::from_params(&MlpParams::he_init(&[38, 32, 16, 2], 4), Activation::Tanh, Activation::Tanh);

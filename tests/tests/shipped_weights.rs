@@ -89,15 +89,15 @@ fn the_default_policy_is_the_trained_c1000_cpo_network_with_the_il_action_ranges
 /// reaches the target far more often than the untrained example, which crashes everywhere.
 #[test]
 fn the_default_policy_navigates_the_test_maps() {
+    use navsim::sim::env::EpisodeConfig;
     use trainer::eval::{evaluate_map, summarise};
-    use trainer::sim::env::EpisodeConfig;
     for (name, minimum) in [("default-int8.postcard", 0.4), ("example-random-int8.postcard", 0.0)] {
         let file = read(name);
         let policy = policy_core::Policy::from_bytes(&file).unwrap();
         let mut episodes = Vec::new();
         for map in ["maze", "clutter"] {
-            let world = trainer::cli::world(map).unwrap();
-            let pairs = trainer::sim::pairs::evaluation_set(map, &world).unwrap();
+            let world = navsim::maps::resolve_world(map).unwrap();
+            let pairs = navsim::pairs::evaluation_set(map, &world).unwrap();
             episodes.extend(evaluate_map(&policy, world, &pairs[..20], EpisodeConfig::evaluation(), None));
         }
         let r = summarise(&episodes);

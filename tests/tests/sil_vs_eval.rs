@@ -4,12 +4,12 @@
 //! crashes on others, so that agreement is not trivial.
 
 use firmware_sim::sil::run::{SilConfig, run_episode};
+use navsim::maps::resolve_map;
+use navsim::pairs;
+use navsim::sim::env::EpisodeConfig;
+use navsim::sim::world::World;
 use policy_core::Policy;
 use trainer::eval::{evaluate_map, summarise};
-use trainer::maps::resolve_map;
-use trainer::sim::env::EpisodeConfig;
-use trainer::sim::pairs;
-use trainer::sim::world::World;
 
 #[test]
 fn sil_and_trainer_eval_agree_on_the_same_pairs() {
@@ -35,7 +35,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
         let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();
         let (e, s) = (
             summarise(&eval),
-            sil.iter().filter(|s| s.outcome == trainer::sim::env::Outcome::Success).count(),
+            sil.iter().filter(|s| s.outcome == navsim::sim::env::Outcome::Success).count(),
         );
         println!(
             "{name} the safety field: trainer eval success {:.3} crash {:.3}, SIL success {:.3}, same outcome on {same} of 40 pairs",

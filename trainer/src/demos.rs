@@ -6,14 +6,22 @@
 //! finite, so a truncated or corrupted dataset is an error, never silently shorter data.
 
 use crate::expert::Expert;
-use crate::sim::env::{Env, EpisodeConfig, Outcome, RewardKind};
-use crate::sim::world::World;
 use indicatif::{ProgressBar, ProgressStyle};
+use navsim::sim::env::{Env, EpisodeConfig, Outcome, RewardKind};
+use navsim::sim::world::World;
 use policy_core::crc32::crc32;
 use policy_core::obs::ObsConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
+
+/// The paper's demonstration sets (Table II): name, maps, trajectories.
+pub const DEMO_RECIPES: [(&str, &[&str], usize); 4] = [
+    ("s10", &["simple"], 10),
+    ("s1000", &["simple"], 1000),
+    ("c1000", &["complex"], 1000),
+    ("123_1500", &["tm1", "tm2", "tm3"], 1500),
+];
 
 /// First bytes of a dataset file: "RIDS", Reinforced-Imitation Demonstration Set.
 pub const DATASET_MAGIC: [u8; 4] = *b"RIDS";
@@ -178,7 +186,7 @@ pub fn record(
     trajectories: usize,
     seed: u64,
     quiet: bool,
-) -> Result<(Demonstrations, usize), crate::sim::world::SpawnError> {
+) -> Result<(Demonstrations, usize), navsim::sim::world::SpawnError> {
     let maps = worlds.iter().map(|w| w.name().to_string()).collect();
     let config = EpisodeConfig { observation, ..EpisodeConfig::training(RewardKind::Sparse) };
     let config = EpisodeConfig { end_on_crash: true, ..config };

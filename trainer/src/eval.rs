@@ -7,14 +7,14 @@
 //! at most).
 
 use crate::expert::Expert;
-use crate::maps::episodes::{EpisodeTrace, Outcome as TraceOutcome};
-use crate::sim::LaserSpec;
-use crate::sim::env::{Env, EpisodeConfig, Outcome};
-use crate::sim::pairs::Pair;
-use crate::sim::robot::{PERIOD, Pose};
-use crate::sim::world::World;
+use controller::safety::{self, SafetyConfig};
+use navsim::maps::episodes::EpisodeTrace;
+use navsim::pairs::Pair;
+use navsim::sim::LaserSpec;
+use navsim::sim::env::{Env, EpisodeConfig, Outcome};
+use navsim::sim::robot::{PERIOD, Pose};
+use navsim::sim::world::World;
 use policy_core::Policy;
-use policy_core::controller::safety::{self, SafetyConfig};
 use policy_core::mlp::DefaultWorkspace;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -93,13 +93,7 @@ impl EpisodeRun {
         } else {
             Vec::new()
         };
-        EpisodeTrace {
-            start: pair.start,
-            target: pair.target,
-            path,
-            outcome: trace_outcome(self.outcome),
-            crashes,
-        }
+        EpisodeTrace { start: pair.start, target: pair.target, path, outcome: self.outcome, crashes }
     }
 }
 
@@ -124,12 +118,7 @@ pub fn run_policy(
 ) -> EpisodeRun {
     env.reset_to(env.world_index(), pair.start, pair.target);
     let mut ws = DefaultWorkspace::new();
-    let mut run = EpisodeRun {
-        outcome: Outcome::Running,
-        poses: vec![pair.start],
-        commands: Vec::new(),
-        interventions: 0,
-    };
+    let (mut poses, mut commands, mut interventions) = (vec![pair.start], Vec::new(), 0);
     loop {
         let target = env.relative_target();
         let (mut v, mut w) = match policy.step(env.scan(), target, &mut ws) {
@@ -139,25 +128,16 @@ pub fn run_policy(
         };
         if let Some(field) = safety_field {
             let limited = safety::limit(field, env.last_scan(), v, w);
-            run.interventions += usize::from(limited.intervened);
+            interventions += usize::from(limited.intervened);
             (v, w) = (limited.v, limited.omega);
         }
         let (v, w) = (f64::from(v), f64::from(w));
         let t = env.step(v, w);
-        run.commands.push((v, w));
-        run.poses.push(env.pose());
-        if t.done() {
-            run.outcome = t.outcome;
-            return run;
+        commands.push((v, w));
+        poses.push(env.pose());
+        if let Some(outcome) = t.outcome {
+            return EpisodeRun { outcome, poses, commands, interventions };
         }
-    }
-}
-
-fn trace_outcome(outcome: Outcome) -> TraceOutcome {
-    match outcome {
-        Outcome::Success => TraceOutcome::Success,
-        Outcome::Crash => TraceOutcome::Crash,
-        Outcome::Timeout | Outcome::Running => TraceOutcome::Timeout,
     }
 }
 

@@ -231,3 +231,20 @@ pub fn homing_weights() -> Result<Vec<u8>, ExportError> {
     };
     export(&MlpParams::homing_baseline(), &spec)
 }
+
+/// The checkout's commit, with "-dirty" when the work tree has changes; "unknown" outside git.
+pub fn current_commit() -> String {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match (git(&["rev-parse", "HEAD"]), git(&["status", "--porcelain", "--untracked-files=no"])) {
+        (Some(head), Some(status)) if status.is_empty() => head,
+        (Some(head), Some(_)) => format!("{head}-dirty"),
+        _ => "unknown".to_string(),
+    }
+}

@@ -13,6 +13,7 @@
 //! - [`plot`]: PNG training curves and evaluation bars (the paper's Fig. 4 and Fig. 6);
 //! - [`bench`]: simulator and learning speed.
 
+pub mod batch;
 pub mod bench;
 pub mod cli;
 pub mod demos;
@@ -22,14 +23,14 @@ pub mod export;
 pub mod files;
 pub mod il;
 pub mod import;
-pub mod maps;
+
 pub mod nn;
 pub mod optim;
 pub mod params;
 pub mod plot;
 pub mod reproduction;
 pub mod rl;
-pub mod sim;
+
 pub mod stop;
 pub mod study;
 pub mod sweep;

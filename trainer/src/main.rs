@@ -17,7 +17,7 @@ struct Cli {
 enum Command {
     /// Built-in maps, map_server files and procedural map families.
     #[command(subcommand)]
-    Maps(trainer::maps::cli::MapsCommand),
+    Maps(trainer::cli::maps::MapsCommand),
     /// Print the simulated laser scan of a robot at a pose: {"ranges": [1080 numbers]}.
     Scan(cli::sim::ScanArgs),
     /// Benchmarks.
@@ -63,7 +63,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let result = match &Cli::parse().command {
-        Command::Maps(command) => trainer::maps::cli::run(command),
+        Command::Maps(command) => trainer::cli::maps::run(command),
         Command::Scan(args) => cli::sim::scan(args),
         Command::Bench(command) => cli::sim::bench(command),
         Command::Pairs(args) => cli::sim::pairs(args),

@@ -1,6 +1,7 @@
 //! Host-side parameters of a dense network, row-major like the weights file.
 
-use rand::{Rng, RngExt, SeedableRng};
+use navsim::rng::standard_normal;
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// The paper's policy: 38 inputs (36 sectors + target), 1000-300-100 tanh, 2 outputs
@@ -95,14 +96,6 @@ impl MlpParams {
         }
         activations
     }
-}
-
-/// A standard normal sample by the Box-Muller transform (exact, two uniforms per sample).
-pub fn standard_normal(rng: &mut impl Rng) -> f64 {
-    // 1 - u lies in (0, 1], so the logarithm is finite.
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 #[cfg(test)]

@@ -9,10 +9,10 @@ use crate::eval::{EvalResult, evaluate_map, summarise};
 use crate::plot::{DEFAULT_WINDOW, MetricsRow, curves, read_metrics, rolling_mean};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
-use crate::sim::env::EpisodeConfig;
-use crate::sim::pairs;
-use crate::sim::world::World;
 use crate::zoo;
+use navsim::pairs;
+use navsim::sim::env::EpisodeConfig;
+use navsim::sim::world::World;
 use policy_core::Policy;
 use policy_core::weights::NumericKind;
 use serde::Serialize;
@@ -84,7 +84,7 @@ pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalRes
     let policy = Policy::from_bytes(policy).map_err(|e| format!("{e}"))?;
     let mut evaluated = Vec::new();
     for &name in maps {
-        let map = crate::maps::resolve_map(name)?;
+        let map = navsim::maps::resolve_map(name)?;
         let world = World::new(map.name, map.grid);
         let pairs = pairs::evaluation_set(name, &world)?;
         let pairs = &pairs[..episodes.min(pairs.len())];

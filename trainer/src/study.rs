@@ -17,12 +17,12 @@
 //! `wandering` otherwise (it kept moving and never got there).
 
 use crate::eval::{EpisodeRun, run_policy};
-use crate::maps::episodes::EpisodeTrace;
-use crate::sim::env::{Env, EpisodeConfig, Outcome};
-use crate::sim::pairs::Pair;
-use crate::sim::world::World;
+use controller::safety::SafetyConfig;
+use navsim::maps::episodes::EpisodeTrace;
+use navsim::pairs::Pair;
+use navsim::sim::env::{Env, EpisodeConfig, Outcome};
+use navsim::sim::world::World;
 use policy_core::Policy;
-use policy_core::controller::safety::SafetyConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -134,7 +134,7 @@ fn is_thin(world: &World, start: (i64, i64)) -> bool {
 /// The class of a failed episode on `world`; `None` for a success.
 pub fn classify(world: &World, run: &EpisodeRun) -> Option<Failure> {
     match run.outcome {
-        Outcome::Success | Outcome::Running => None,
+        Outcome::Success => None,
         Outcome::Crash => {
             let pose = *run.poses.last()?;
             let (v, _) = run.commands.last().copied().unwrap_or((0.0, 0.0));
@@ -260,7 +260,7 @@ impl Study {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::{Cell, Grid};
+    use navsim::sim::{Cell, Grid};
 
     /// A 4 m room with a 2 m wall across x = 3 (y 1..3) and a 0.1 m post at (1, 3).
     fn world() -> World {

@@ -7,7 +7,7 @@
 //! resumes from its checkpoint, so an interrupted `trainer zoo` continues where it stopped
 //! (with `rl/checkpoint.bin` and `rl/metrics.csv` alone, it resumes RL).
 
-use crate::cli::expert::RECIPES as DEMO_RECIPES;
+use crate::demos::DEMO_RECIPES;
 use crate::demos::{Demonstrations, record};
 use crate::files::write_atomically;
 use crate::il::{BcConfig, clone_to_weights};
@@ -17,7 +17,7 @@ use crate::rl::export::export_checkpoint;
 use crate::rl::run::Progress;
 use crate::rl::run::{CHECKPOINT, Run};
 use crate::rl::settings::{Setting, apply};
-use crate::sim::domain::Domain;
+use navsim::sim::domain::Domain;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::NumericKind;
 use std::path::Path;
@@ -328,7 +328,8 @@ impl Recipe {
             if !demos.exists() {
                 let (_, maps, n) =
                     DEMO_RECIPES.iter().find(|r| r.0 == set).ok_or("unknown demonstration set")?;
-                let worlds = maps.iter().map(|m| crate::cli::world(m)).collect::<Result<Vec<_>, _>>()?;
+                let worlds =
+                    maps.iter().map(|m| navsim::maps::resolve_world(m)).collect::<Result<Vec<_>, _>>()?;
                 eprintln!("{}: recording {n} expert trajectories ({set})", self.name);
                 let (data, _) = record(Arc::new(worlds), observation, *n, budget.seed, false)?;
                 data.save(&demos)?;
@@ -373,12 +374,8 @@ impl Recipe {
             return Ok(stopped);
         }
         let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
-        let file = export_checkpoint(
-            &checkpoint,
-            NumericKind::F32,
-            self.name,
-            &crate::cli::export::current_commit(),
-        )?;
+        let file =
+            export_checkpoint(&checkpoint, NumericKind::F32, self.name, &crate::export::current_commit())?;
         write_atomically(&out, &file)?;
         eprintln!("{}: wrote {}", self.name, out.display());
         Ok(Progress::Finished)

@@ -1,7 +1,7 @@
 //! Checkpoints written by older versions of the trainer still resume.
 
+use navsim::sim::domain::Domain;
 use trainer::rl::checkpoint::Checkpoint;
-use trainer::sim::domain::Domain;
 
 /// The shipped default's run, written in format version 1 (before domain randomisation).
 #[test]

@@ -59,7 +59,7 @@ fn pairs_demos_and_expert_eval_on_a_builtin_map() {
     let pairs = dir.join("pairs.jsonl");
     let out = trainer(&["pairs", "--map", "simple", "--count", "5", "--out", pairs.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let parsed = trainer::sim::pairs::read(&pairs).unwrap();
+    let parsed = navsim::pairs::read(&pairs).unwrap();
     assert_eq!(parsed.len(), 5);
 
     let demos = dir.join("s2.rids");
@@ -119,4 +119,46 @@ fn eval_on_a_map_without_free_space_or_an_unknown_family_names_what_was_given() 
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("house-SEED"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_command_line_lists_generates_and_renders() {
+    let list = trainer(&["maps", "list"]);
+    assert!(list.status.success());
+    let text = String::from_utf8(list.stdout).unwrap();
+    for b in navsim::maps::builtin::BUILTINS {
+        assert!(text.lines().any(|l| l.starts_with(b.name) && l.contains(b.description)), "{text}");
+    }
+    assert!(text.lines().any(|l| l.starts_with("complex") && l.contains("20 x 14") && l.contains("400x280")));
+
+    let dir = temp_dir("maps");
+    let out = dir.to_str().unwrap();
+    let generated =
+        trainer(&["maps", "generate", "--family", "maze", "--seed", "4", "--count", "2", "--out", out]);
+    assert!(generated.status.success(), "{}", String::from_utf8_lossy(&generated.stderr));
+    for seed in [4, 5] {
+        let loaded = navsim::maps::load_map_yaml(&dir.join(format!("maze-{seed}.yaml"))).unwrap();
+        assert_eq!(
+            loaded.grid,
+            navsim::maps::generate::generate(navsim::maps::generate::Family::Maze, seed).grid
+        );
+    }
+
+    let crash =
+        r#"{"start":[1.5,2.5,0.0],"target":[2.5,2.7],"path":[[1.5,2.5],[2.0,2.5]],"outcome":"crash"}"#;
+    std::fs::write(dir.join("e.jsonl"), format!("{crash}\n")).unwrap();
+    let png_path = dir.join("m.png");
+    let yaml_path = dir.join("maze-4.yaml");
+    let episodes = dir.join("e.jsonl");
+    let args = ["maps", "render", yaml_path.to_str().unwrap(), "-o", png_path.to_str().unwrap()];
+    let rendered =
+        trainer(&[&args[..], &["--episodes", episodes.to_str().unwrap(), "--scale", "3"]].concat());
+    assert!(rendered.status.success(), "{}", String::from_utf8_lossy(&rendered.stderr));
+    let png = std::fs::read(&png_path).unwrap();
+    let reader = png::Decoder::new(std::io::Cursor::new(&png)).read_info().unwrap();
+    assert_eq!(reader.info().size(), (600, 600));
+
+    let failed = trainer(&["maps", "render", "tm9", "-o", png_path.to_str().unwrap()]);
+    assert!(!failed.status.success());
+    assert!(String::from_utf8_lossy(&failed.stderr).contains("tm9"));
 }

@@ -2,10 +2,10 @@
 //! commands a driver sends and streams `MD` scan messages of the simulated world.
 //!
 //! This is the sensor side, written from the specification independently of the firmware's
-//! decoder in `policy_core::scip`, so that the SIL loop tests one against the other.
+//! decoder in `scip2`, so that the SIL loop tests one against the other.
 
-use trainer::sim::raycast::{LaserSpec, RayCaster};
-use trainer::sim::robot::Pose;
+use navsim::sim::raycast::{LaserSpec, RayCaster};
+use navsim::sim::robot::Pose;
 
 /// Steps of a full UTM-30LX scan (0..=1080, SCIP 2.0 spec p.5).
 pub const STEPS: usize = 1081;

@@ -4,10 +4,10 @@
 //! bumper on contact (`docs/kobuki-protocol.md` §2.1, §3, §4).
 //!
 //! The feedback encoder here is written from the reference independently of the firmware's
-//! decoder in `policy_core::kobuki`, so that the SIL loop tests one against the other.
+//! decoder in `kobuki_protocol`, so that the SIL loop tests one against the other.
 
-use trainer::sim::raycast::RayCaster;
-use trainer::sim::robot::{Pose, drive_for};
+use navsim::sim::raycast::RayCaster;
+use navsim::sim::robot::{Pose, drive_for};
 
 /// Feedback period, ms: the base streams at 50 Hz (§3.1).
 pub const FEEDBACK_PERIOD_MS: u64 = 20;
@@ -137,7 +137,7 @@ mod tests {
 
     #[test]
     fn feedback_packet_bytes() {
-        let caster = RayCaster::new(trainer::sim::Grid::free(100, 100, 0.05, [-2.5, -2.5]));
+        let caster = RayCaster::new(navsim::sim::Grid::free(100, 100, 0.05, [-2.5, -2.5]));
         let mut base = VirtualKobuki::new([0.0, 0.0, 0.0]);
         base.command = (100, 0); // 0.1 m/s straight
         base.advance(20, &caster);

@@ -1,13 +1,13 @@
 //! `firmware-sim run`: SIL episodes on the evaluation pairs of a set of maps, summarised.
 
 use super::run::{SilConfig, SilEpisode, run_episode};
+use navsim::maps::resolve_map;
+use navsim::pairs;
+use navsim::sim::env::Outcome;
+use navsim::sim::world::World;
 use policy_core::Policy;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use trainer::maps::resolve_map;
-use trainer::sim::env::Outcome;
-use trainer::sim::pairs;
-use trainer::sim::world::World;
 
 /// Results on one map (or overall).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -114,7 +114,7 @@ pub fn run(
         p50_ms: percentile(&times, 0.5),
         p99_ms: percentile(&times, 0.99),
         max_ms: times.last().copied().unwrap_or(0.0),
-        deadline_misses: times.iter().filter(|&&t| t > policy_core::controller::PERIOD_MS as f64).count(),
+        deadline_misses: times.iter().filter(|&&t| t > controller::PERIOD_MS as f64).count(),
     };
     report.safety_stops = all.iter().map(|e| u64::from(e.safety_stops)).sum();
     report.safety_interventions = all.iter().map(|e| u64::from(e.safety_interventions)).sum();

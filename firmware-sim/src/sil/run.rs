@@ -6,15 +6,15 @@ use super::hokuyo::VirtualHokuyo;
 use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
+use controller::safety::SafetyConfig;
+use controller::{Controller, PERIOD_MS, State, laser_start};
+use kobuki_protocol::{Event, PacketFinder, Resync, SubPayloads};
+use navsim::pairs::Pair;
+use navsim::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE, Outcome};
+use navsim::sim::world::World;
 use policy_core::Policy;
-use policy_core::controller::safety::SafetyConfig;
-use policy_core::controller::{Controller, PERIOD_MS, State, laser_start};
-use policy_core::kobuki::{Event, PacketFinder, Resync, SubPayloads};
 use std::io;
 use std::time::Instant;
-use trainer::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE, Outcome};
-use trainer::sim::pairs::Pair;
-use trainer::sim::world::World;
 
 /// Simulation time step, ms: a common divisor of the 20 ms feedback, 25 ms scan and 200 ms
 /// control periods.

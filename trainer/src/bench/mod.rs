@@ -3,10 +3,10 @@
 
 pub mod gemm;
 
-use crate::sim::batch::{BatchEnv, BatchStep};
-use crate::sim::env::{Env, EpisodeConfig, RewardKind};
-use crate::sim::raycast::LaserSpec;
-use crate::sim::world::World;
+use crate::batch::{BatchEnv, BatchStep};
+use navsim::sim::env::{Env, EpisodeConfig, RewardKind};
+use navsim::sim::raycast::LaserSpec;
+use navsim::sim::world::World;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -94,7 +94,7 @@ pub fn env_steps_per_sec(
             if t.done() {
                 env.reset()?;
             }
-            env.observe(&mut obs).map_err(crate::sim::batch::BatchError::Observation)?;
+            env.observe(&mut obs).map_err(crate::batch::BatchError::Observation)?;
         }
         steps += 100;
     }
@@ -162,7 +162,7 @@ pub fn bench_learn(
     use crate::demos::Demonstrations;
     use crate::il::{BcConfig, IL_ACTIONS, train_bc};
     use crate::rl::learner::{Learner, fresh_value};
-    use crate::rl::run::{initial_policy, training_worlds};
+    use crate::rl::setup::{initial_policy, training_worlds};
     let (policy, _) = initial_policy(&config, None)?;
     let value = fresh_value(&config);
     let worlds = training_worlds(&config)?;

@@ -1,14 +1,14 @@
 //! `trainer eval`.
 
-use super::world;
 use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
-use crate::maps::episodes::to_json_lines;
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
-use crate::sim::LaserSpec;
-use crate::sim::env::EpisodeConfig;
-use crate::sim::pairs::{self, EVALUATION_PAIRS};
-use crate::sim::robot::Integrator;
+use navsim::maps::episodes::to_json_lines;
+use navsim::maps::resolve_world;
+use navsim::pairs::{self, EVALUATION_PAIRS};
+use navsim::sim::LaserSpec;
+use navsim::sim::env::EpisodeConfig;
+use navsim::sim::robot::Integrator;
 use policy_core::Policy;
 use policy_core::weights::NumericKind;
 use std::path::{Path, PathBuf};
@@ -42,7 +42,7 @@ pub struct EvalArgs {
     #[arg(long, value_enum, default_value = "arc")]
     pub integrator: IntegratorArg,
     /// Run the policy through the firmware controller's laser safety field
-    /// (`policy_core::controller::safety`, the Kobuki's parameters): the command is limited
+    /// (`controller::safety`, the Kobuki's parameters): the command is limited
     /// so that the robot can stop before any return of the whole 270 deg scan.
     #[arg(long)]
     pub safety_field: bool,
@@ -101,7 +101,7 @@ pub(crate) fn policy_bytes(path: &Path) -> Result<Vec<u8>, Box<dyn std::error::E
 /// The pairs of a map: given, shipped (built-in maps), or drawn with the evaluation seed.
 pub(crate) fn map_pairs(
     name: &str,
-    world: &crate::sim::world::World,
+    world: &navsim::sim::world::World,
     given: Option<&Path>,
 ) -> Result<Vec<pairs::Pair>, Box<dyn std::error::Error>> {
     if let Some(path) = given {
@@ -112,7 +112,7 @@ pub(crate) fn map_pairs(
 
 /// Evaluates and prints.
 pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let maps = crate::maps::validation::expand(&args.maps);
+    let maps = navsim::maps::validation::expand(&args.maps);
     if args.pairs.is_some() && maps.len() != 1 {
         return Err("--pairs needs exactly one map in --maps".into());
     }
@@ -121,7 +121,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     let mut report = EvalReport::default();
     let mut all: Vec<Evaluated> = Vec::new();
     for name in &maps {
-        let world = world(name)?;
+        let world = resolve_world(name)?;
         // Name the map as it was given (a file's path), whatever went wrong with its pairs.
         let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
         let config = args.episode_config();

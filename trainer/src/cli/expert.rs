@@ -1,10 +1,10 @@
 //! `trainer expert-eval` and `trainer demos`.
 
-use super::world;
 use crate::demos::record;
 use crate::expert::Expert;
-use crate::sim::env::{Env, EpisodeConfig, Outcome};
-use crate::sim::world::World;
+use navsim::maps::resolve_world;
+use navsim::sim::env::{Env, EpisodeConfig, Outcome};
+use navsim::sim::world::World;
 use policy_core::obs::ObsConfig;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -30,7 +30,7 @@ pub struct ExpertEvalArgs {
 
 /// Success, timeout and crash counts of the expert, with its path length and time.
 pub fn expert_eval(args: &ExpertEvalArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let world = world(&args.map)?;
+    let world = resolve_world(&args.map)?;
     let name = world.name().to_string();
     let mut env = Env::new(Arc::new(vec![world]), EpisodeConfig::evaluation(), args.seed);
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
@@ -45,11 +45,10 @@ pub fn expert_eval(args: &ExpertEvalArgs) -> Result<(), Box<dyn std::error::Erro
             Outcome::Success => {
                 success += 1;
                 length += episode.path_length;
-                time += episode.steps as f64 * crate::sim::robot::PERIOD;
+                time += episode.steps as f64 * navsim::sim::robot::PERIOD;
             }
             Outcome::Timeout => timeout += 1,
             Outcome::Crash => crash += 1,
-            Outcome::Running => unreachable!("an episode ends"),
         }
     }
     let n = args.episodes.max(1) as f64;
@@ -79,14 +78,6 @@ pub fn expert_eval(args: &ExpertEvalArgs) -> Result<(), Box<dyn std::error::Erro
     Ok(())
 }
 
-/// The paper's demonstration sets (Table II): name, maps, trajectories.
-pub const RECIPES: [(&str, &[&str], usize); 4] = [
-    ("s10", &["simple"], 10),
-    ("s1000", &["simple"], 1000),
-    ("c1000", &["complex"], 1000),
-    ("123_1500", &["tm1", "tm2", "tm3"], 1500),
-];
-
 /// `trainer demos`.
 #[derive(clap::Args)]
 pub struct DemosArgs {
@@ -115,7 +106,7 @@ pub struct DemosArgs {
 pub fn demos(args: &DemosArgs) -> Result<(), Box<dyn std::error::Error>> {
     let (maps, trajectories): (Vec<String>, usize) = match &args.recipe {
         Some(name) => {
-            let (_, maps, n) = RECIPES
+            let (_, maps, n) = crate::demos::DEMO_RECIPES
                 .iter()
                 .find(|(r, _, _)| r == name)
                 .ok_or_else(|| format!("unknown recipe {name}: one of s10, s1000, c1000, 123_1500"))?;
@@ -129,7 +120,7 @@ pub fn demos(args: &DemosArgs) -> Result<(), Box<dyn std::error::Error>> {
             (args.map.clone(), n)
         }
     };
-    let worlds: Vec<World> = maps.iter().map(|m| world(m)).collect::<Result<_, _>>()?;
+    let worlds: Vec<World> = maps.iter().map(|m| resolve_world(m)).collect::<Result<_, _>>()?;
     let observation = if args.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
     let (data, failed) = record(Arc::new(worlds), observation, trajectories, args.seed, false)?;
     data.save(&args.out)?;

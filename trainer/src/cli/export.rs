@@ -1,6 +1,6 @@
 //! `trainer export`: write a weights file.
 
-use crate::export::{ExportSpec, SEED_RL_ACTIONS, export};
+use crate::export::{ExportSpec, SEED_RL_ACTIONS, current_commit, export};
 use crate::files::write_atomically;
 use crate::params::MlpParams;
 use crate::rl::checkpoint::Checkpoint;
@@ -66,23 +66,6 @@ pub struct ExportArgs {
     /// Output file.
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// The checkout's commit, with "-dirty" when the work tree has changes; "unknown" outside git.
-pub fn current_commit() -> String {
-    let git = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match (git(&["rev-parse", "HEAD"]), git(&["status", "--porcelain", "--untracked-files=no"])) {
-        (Some(head), Some(status)) if status.is_empty() => head,
-        (Some(head), Some(_)) => format!("{head}-dirty"),
-        _ => "unknown".to_string(),
-    }
 }
 
 pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {

@@ -1,6 +1,6 @@
 //! `trainer import`.
 
-use crate::cli::export::current_commit;
+use crate::export::current_commit;
 use crate::files::write_atomically;
 use crate::import::{Source, actor_weights, il_graph_weights};
 use std::path::{Path, PathBuf};

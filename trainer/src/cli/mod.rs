@@ -5,6 +5,7 @@ pub mod expert;
 pub mod export;
 pub mod il;
 pub mod import;
+pub mod maps;
 pub mod plot;
 pub mod reproduction;
 pub mod rl;
@@ -12,12 +13,3 @@ pub mod sim;
 pub mod study;
 pub mod sweep;
 pub mod zoo;
-
-use crate::maps::resolve_map;
-use crate::sim::world::World;
-
-/// The world for a `MAP` argument: a built-in name or a map_server YAML path.
-pub fn world(map: &str) -> Result<World, Box<dyn std::error::Error>> {
-    let map = resolve_map(map)?;
-    Ok(World::new(map.name, map.grid))
-}

@@ -1,10 +1,10 @@
 //! `trainer scan`, `trainer bench sim`, `trainer pairs`.
 
-use super::world;
 use crate::bench::{bench_learn, bench_sim};
 use crate::rl::config::RlConfig;
-use crate::sim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, building_pairs, generate, to_json_lines};
-use crate::sim::raycast::LaserSpec;
+use navsim::maps::resolve_world;
+use navsim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, building_pairs, generate, to_json_lines};
+use navsim::sim::raycast::LaserSpec;
 use std::path::PathBuf;
 
 /// `trainer scan`.
@@ -33,7 +33,7 @@ fn parse_pose(text: &str) -> Result<[f64; 3], String> {
 
 /// Prints `{"ranges": [...]}` for the UTM-30LX at the pose.
 pub fn scan(args: &ScanArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let world = world(&args.map)?;
+    let world = resolve_world(&args.map)?;
     let laser = LaserSpec::UTM30LX;
     let mut ranges = vec![0.0f32; laser.beams];
     laser.scan(world.caster(), args.pose, &mut ranges);
@@ -136,7 +136,7 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
             return Ok(());
         }
     };
-    let result = bench_sim(world(map)?, *seconds)?;
+    let result = bench_sim(resolve_world(map)?, *seconds)?;
     if *json {
         println!("{}", serde_json::to_string(&result)?);
     } else {
@@ -184,7 +184,7 @@ pub enum PairRule {
 
 /// Writes evaluation pairs.
 pub fn pairs(args: &PairsArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let world = world(&args.map)?;
+    let world = resolve_world(&args.map)?;
     let pairs = match args.rule {
         PairRule::Uniform => generate(&world, args.count, args.seed)?,
         PairRule::Building => building_pairs(&world, args.count, args.seed)?,

@@ -1,12 +1,12 @@
 //! `trainer study`.
 
 use super::eval::{map_pairs, policy_bytes};
-use super::world;
-use crate::maps::episodes::to_json_lines;
-use crate::maps::render::{default_scale, render};
-use crate::sim::env::EpisodeConfig;
-use crate::sim::pairs::EVALUATION_PAIRS;
 use crate::study::{Failure, study};
+use navsim::maps::episodes::to_json_lines;
+use navsim::maps::render::{default_scale, render};
+use navsim::maps::resolve_world;
+use navsim::pairs::EVALUATION_PAIRS;
+use navsim::sim::env::EpisodeConfig;
 use policy_core::Policy;
 use std::path::PathBuf;
 
@@ -36,8 +36,8 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
     let bytes = policy_bytes(&args.policy)?;
     let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
     let mut maps = Vec::new();
-    for name in crate::maps::validation::expand(&args.maps) {
-        let world = world(&name)?;
+    for name in navsim::maps::validation::expand(&args.maps) {
+        let world = resolve_world(&name)?;
         let mut pairs = map_pairs(&name, &world, None).map_err(|e| format!("{name}: {e}"))?;
         pairs.truncate(args.episodes);
         maps.push((name, world, pairs));
@@ -56,7 +56,7 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
     md += "\nClasses: docs in `trainer/src/study.rs`. One example each:\n\n";
     for failure in Failure::ALL {
         let Some(example) = result.examples.get(&failure) else { continue };
-        let grid = world(&example.map)?.grid().clone();
+        let grid = resolve_world(&example.map)?.grid().clone();
         let image = render(&grid, std::slice::from_ref(&example.trace), default_scale(&grid));
         write(&format!("{}.png", failure.name()), &image.to_png()?)?;
         write(

@@ -27,7 +27,7 @@ pub enum SweepCommand {
         /// The sweep folder.
         dir: PathBuf,
         /// Fixed pairs per map.
-        #[arg(long, default_value_t = crate::sim::pairs::EVALUATION_PAIRS)]
+        #[arg(long, default_value_t = navsim::pairs::EVALUATION_PAIRS)]
         episodes: usize,
     },
     /// Run the sweep on this machine without Slurm, N tasks at a time (resumes what is there).

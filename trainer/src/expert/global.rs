@@ -5,9 +5,9 @@
 //! moving through a cell rises exponentially, so plans keep a margin but still pass doors
 //! (costmap_2d inflation: cost ~ exp(-scaling · (distance - inscribed radius))).
 
-use crate::sim::navigation::dijkstra_8;
-use crate::sim::robot::RADIUS;
-use crate::sim::world::World;
+use navsim::sim::navigation::dijkstra_8;
+use navsim::sim::robot::RADIUS;
+use navsim::sim::world::World;
 
 /// Clearance below which a cell is "inscribed" for planning, m: the robot radius plus the
 /// margin the local planner keeps (its own clearance test is conservative by about one local

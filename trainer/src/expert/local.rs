@@ -7,10 +7,10 @@
 //! slow down onto the target.
 
 use super::global::NavigationFunction;
-use crate::sim::distance::DistanceField;
-use crate::sim::grid::{Cell, Grid};
-use crate::sim::raycast::LaserSpec;
-use crate::sim::robot::{PERIOD, Pose, RADIUS, integrate_arc, wrap_angle};
+use navsim::sim::distance::DistanceField;
+use navsim::sim::grid::{Cell, Grid};
+use navsim::sim::raycast::LaserSpec;
+use navsim::sim::robot::{PERIOD, Pose, RADIUS, integrate_arc, wrap_angle};
 
 /// Limits and weights of the local planner. Defaults follow the TurtleBot's
 /// `dwa_local_planner_params.yaml` where it has them (max_vel_x 0.5, acc_lim_x 1.0,

@@ -2,8 +2,10 @@
 //! that default (seed = ethz-asl/rl-navigation, `scripts/options.py` unless noted; see
 //! `docs/seed-code-facts.md` §3-4).
 
-use crate::sim::domain::Domain;
-use crate::sim::env::RewardKind;
+use crate::nn::Activation;
+use navsim::sim::domain::Domain;
+use navsim::sim::env::RewardKind;
+use policy_core::obs::ObsConfig;
 use serde::{Deserialize, Serialize};
 
 /// The policy update.
@@ -110,6 +112,13 @@ pub struct RlConfig {
     /// Stage world is noiseless. Added in checkpoint version 2; older runs have it off.
     #[serde(default)]
     pub domain: Domain,
+}
+
+impl RlConfig {
+    /// The observation pipeline and hidden activation of this configuration.
+    pub fn architecture(&self) -> (ObsConfig, Activation) {
+        if self.v2r { (ObsConfig::V2R, Activation::Relu) } else { (ObsConfig::PAPER, Activation::Tanh) }
+    }
 }
 
 impl Default for RlConfig {

@@ -3,11 +3,10 @@
 //! simulator.
 
 use super::checkpoint::Checkpoint;
-use super::learner::architecture;
 use super::rollout::collect;
-use super::run::training_worlds;
+use super::setup::training_worlds;
 use crate::export::{ExportSpec, export};
-use crate::sim::env::EpisodeConfig;
+use navsim::sim::env::EpisodeConfig;
 use policy_core::weights::{Activation, NumericKind, Provenance};
 
 /// Calibration observations recorded per export (int8).
@@ -17,7 +16,7 @@ pub const CALIBRATION_STEPS: usize = 4000;
 /// steps of its own (stochastic) behaviour, so the int8 scales cover the states it visits.
 pub fn calibration_observations(c: &Checkpoint) -> Result<Vec<Vec<f32>>, Box<dyn std::error::Error>> {
     let policy = c.gaussian_policy()?;
-    let (observation, _) = architecture(&c.config);
+    let (observation, _) = c.config.architecture();
     let config = EpisodeConfig { observation, ..EpisodeConfig::training(c.config.reward.into()) };
     let batch = collect(
         &policy,
@@ -41,7 +40,7 @@ pub fn export_checkpoint(
         NumericKind::Int8 => calibration_observations(c)?,
         NumericKind::F32 => Vec::new(),
     };
-    let (observation, _) = architecture(&c.config);
+    let (observation, _) = c.config.architecture();
     let recipe = format!(
         "rl {:?} reward={:?} maps={} penalty={} init={}",
         c.config.algorithm,

@@ -59,7 +59,7 @@ impl GaussianPolicy {
     /// One action per column of `means`, a = mean + sigma * N(0, 1).
     pub fn sample(&self, mean: [f64; 2], rng: &mut impl Rng) -> [f64; 2] {
         let s = self.std();
-        [0, 1].map(|k| mean[k] + s[k] * crate::params::standard_normal(rng))
+        [0, 1].map(|k| mean[k] + s[k] * navsim::rng::standard_normal(rng))
     }
 
     /// log pi(a | s) of each column.

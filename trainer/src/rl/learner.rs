@@ -8,13 +8,13 @@ use super::gae::{discounted_to_go, gae};
 use super::gaussian::GaussianPolicy;
 use super::rollout::{Rollout, collect};
 use super::value::{self, Regression, ValueFitConfig, every_kth_column};
+use crate::batch::BatchError;
 use crate::nn::{Activation, Mlp};
 use crate::params::MlpParams;
-use crate::sim::batch::{BatchError, env_seed};
-use crate::sim::env::EpisodeConfig;
-use crate::sim::world::World;
 use nalgebra::DMatrix;
-use policy_core::obs::ObsConfig;
+use navsim::rng::stream_seed;
+use navsim::sim::env::EpisodeConfig;
+use navsim::sim::world::World;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -109,14 +109,9 @@ pub struct Learner {
     worlds: Arc<Vec<World>>,
 }
 
-/// The observation pipeline and hidden activation of a configuration.
-pub fn architecture(config: &RlConfig) -> (ObsConfig, Activation) {
-    if config.v2r { (ObsConfig::V2R, Activation::Relu) } else { (ObsConfig::PAPER, Activation::Tanh) }
-}
-
 /// A fresh value network (the seed never jump-starts it: `Critic(..., filename=None)`).
 pub fn fresh_value(config: &RlConfig) -> Mlp {
-    let (observation, hidden) = architecture(config);
+    let (observation, hidden) = config.architecture();
     let mut sizes = vec![observation.observation_len()];
     sizes.extend(&config.hidden);
     sizes.push(1);
@@ -134,7 +129,7 @@ impl Learner {
     pub fn episode_config(&self) -> EpisodeConfig {
         EpisodeConfig {
             collision_penalty: self.config.collision_penalty,
-            observation: architecture(&self.config).0,
+            observation: self.config.architecture().0,
             observed_beams_only: true,
             domain: self.config.domain,
             ..EpisodeConfig::training(self.config.reward.into())
@@ -144,7 +139,7 @@ impl Learner {
     /// The seed of iteration `i`'s episodes and noise: a function of the run seed and i only,
     /// so a resumed run draws exactly what the uninterrupted one would have.
     fn iteration_seed(&self, i: usize) -> u64 {
-        env_seed(self.config.seed, 1_000_003 + i)
+        stream_seed(self.config.seed, 1_000_003 + i)
     }
 
     /// Runs iteration `i` (counting from 0).
@@ -360,7 +355,7 @@ impl Advantages {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rl::run::{initial_policy, training_worlds};
+    use crate::rl::setup::{initial_policy, training_worlds};
 
     /// KL(new || old) of diagonal Gaussians written out in f64 from the networks' outputs,
     /// independent of `GaussianPolicy::mean_kl`.

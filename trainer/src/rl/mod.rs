@@ -19,4 +19,5 @@ pub mod learner;
 pub mod rollout;
 pub mod run;
 pub mod settings;
+pub mod setup;
 pub mod value;

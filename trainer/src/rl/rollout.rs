@@ -10,10 +10,11 @@
 //! docs/seed-code-facts.md §3).
 
 use super::gaussian::GaussianPolicy;
-use crate::sim::batch::{BatchError, env_seed};
-use crate::sim::env::{Env, EpisodeConfig, Outcome};
-use crate::sim::world::World;
+use crate::batch::BatchError;
 use nalgebra::DMatrix;
+use navsim::rng::stream_seed;
+use navsim::sim::env::{Env, EpisodeConfig, Outcome};
+use navsim::sim::world::World;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -124,8 +125,8 @@ pub fn collect(
     let quota = steps.div_ceil(environments);
     let mut workers: Vec<Worker> = (0..environments)
         .map(|k| Worker {
-            env: Env::new(worlds.clone(), config, env_seed(seed, k)),
-            rng: ChaCha8Rng::seed_from_u64(env_seed(seed ^ ACTION_STREAM, k)),
+            env: Env::new(worlds.clone(), config, stream_seed(seed, k)),
+            rng: ChaCha8Rng::seed_from_u64(stream_seed(seed ^ ACTION_STREAM, k)),
             observation: vec![0.0; obs_len],
             observations: Vec::with_capacity(obs_len * (quota + 300)),
             actions: Vec::new(),
@@ -180,7 +181,7 @@ impl Worker {
                 start: self.episode_start,
                 len,
                 last_observation: self.observation.clone(),
-                success: t.outcome == Outcome::Success,
+                success: t.outcome == Some(Outcome::Success),
                 crashed: self.env.crashed(),
             });
             self.episode_start = self.rewards.len();

@@ -6,18 +6,13 @@
 //! iteration number, the resumed run reaches exactly the state of an uninterrupted one (same
 //! thread count or not: no result depends on it).
 
-use super::checkpoint::{Checkpoint, CheckpointError, NetState};
+use super::checkpoint::{Checkpoint, NetState};
 use super::config::RlConfig;
-use super::gaussian::GaussianPolicy;
-use super::learner::{IterationStats, Learner, architecture, fresh_value};
-use crate::export::{SEED_RL_ACTIONS, import_f32};
-use crate::nn::{Activation, Mlp};
-use crate::params::MlpParams;
-use crate::sim::world::World;
-use policy_core::weights::{Activation as FileActivation, Model, NumericKind};
+use super::learner::{IterationStats, Learner, fresh_value};
+use super::setup::{initial_policy, training_worlds};
+use crate::nn::Activation;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -44,61 +39,6 @@ pub struct Run {
     init: String,
 }
 
-/// The initial policy: He-initialised (the seed's RL from scratch, with its RL action ranges),
-/// or the network of `init`, an exported f32 weights file (`trainer il`) or a checkpoint,
-/// keeping that network's action ranges. The log-std always starts at the configured initial
-/// std: the seed does not save it, so a jump-start resets it (docs/seed-code-facts.md §10.10).
-pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(GaussianPolicy, String), Error> {
-    let (observation, hidden) = architecture(config);
-    let log_std = config.initial_std.map(f64::ln);
-    let Some(path) = init else {
-        let mut sizes = vec![observation.observation_len()];
-        sizes.extend(&config.hidden);
-        sizes.push(2);
-        let net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), hidden, Activation::Tanh);
-        return Ok((GaussianPolicy { net, log_std, actions: SEED_RL_ACTIONS }, "he".into()));
-    };
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let (net, actions, name) = match Checkpoint::from_bytes(&bytes) {
-        Ok(c) => (c.policy.to_mlp(Activation::Tanh)?, c.actions, format!("checkpoint {}", path.display())),
-        Err(CheckpointError::NotACheckpoint) => {
-            let model = Model::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-            let h = model.header();
-            if h.numeric != NumericKind::F32 {
-                return Err(format!("{}: --init needs an f32 weights file", path.display()).into());
-            }
-            if h.observation != observation {
-                return Err(
-                    format!("{}: its observation pipeline differs from this run's", path.display()).into()
-                );
-            }
-            let file_hidden = match h.hidden_activation {
-                FileActivation::Tanh => Activation::Tanh,
-                FileActivation::Relu => Activation::Relu,
-            };
-            if file_hidden != hidden {
-                return Err(
-                    format!("{}: its hidden activation differs from this run's", path.display()).into()
-                );
-            }
-            let net = Mlp::from_params(&import_f32(&model), hidden, Activation::Tanh);
-            (net, h.actions, format!("{} ({})", path.display(), h.provenance.model))
-        }
-        Err(e) => return Err(format!("{}: {e}", path.display()).into()),
-    };
-    let widths: Vec<usize> = net.weights.iter().map(|w| w.nrows()).collect();
-    if widths[..widths.len() - 1] != config.hidden[..] {
-        return Err(format!(
-            "{}: hidden widths {:?}, this run has {:?}",
-            path.display(),
-            &widths[..widths.len() - 1],
-            config.hidden
-        )
-        .into());
-    }
-    Ok((GaussianPolicy { net, log_std, actions }, name))
-}
-
 /// How [`Run::train`] ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Progress {
@@ -109,11 +49,6 @@ pub enum Progress {
         /// Iterations done.
         iteration: usize,
     },
-}
-
-/// The training worlds of a configuration.
-pub fn training_worlds(config: &RlConfig) -> Result<Arc<Vec<World>>, Error> {
-    Ok(Arc::new(config.maps.iter().map(|m| crate::cli::world(m)).collect::<Result<Vec<_>, _>>()?))
 }
 
 impl Run {

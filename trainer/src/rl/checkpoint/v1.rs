@@ -4,7 +4,7 @@
 
 use super::NetState;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
-use crate::sim::domain::Domain;
+use navsim::sim::domain::Domain;
 use policy_core::weights::ActionRange;
 use serde::Deserialize;
 

@@ -1,0 +1,316 @@
+//! The 5 Hz control loop as a state machine that owns no I/O: bytes in from the base and the
+//! laser, bytes out to the base, the clock passed in as milliseconds.
+//!
+//! - Laser bytes go through the SCIP 2.0 decoder; a complete, checked scan replaces the last
+//!   one and refreshes the supervisor's scan clock.
+//! - Base bytes go through the Kobuki packet finder; every valid packet with basic sensor data
+//!   updates the odometry and the hazard sensors, and is answered with the current command,
+//!   exactly as the reference driver re-sends its command once per feedback packet (50 Hz),
+//!   so that the base never runs on a stale command. A corrupted packet is dropped by its
+//!   checksum and answered with nothing; the base then times out on its own.
+//! - [`Controller::tick`] runs the policy every [`PERIOD_MS`]: the goal (odometry frame)
+//!   becomes the relative target, the policy gives (v, omega), clamped to the Kobuki's limits
+//!   and converted to (speed, radius) as `DiffDrive::velocityCommands` does. Within
+//!   [`robot::GOAL_TOLERANCE`] of the goal the command is a stop.
+//! - The laser [`safety`] field, on by default, then limits (v, omega) so that the robot can
+//!   stop before any return of the whole scan along its arc.
+//! - The [`supervisor`] always wins: while any stop holds, the command sent is (0, 0).
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(feature = "can")]
+pub mod can;
+pub mod safety;
+pub mod supervisor;
+
+use kobuki_protocol::{
+    self as kobuki, BaseControl, Command, Event as KobukiEvent, Feedback, Odometry, PacketFinder, Pose2D,
+    Resync,
+};
+use policy_core::mlp::{DEFAULT_WIDTH, Workspace};
+use policy_core::obs::Target;
+use policy_core::policy::{Action, Policy};
+use policy_core::robot;
+use safety::{Limited, SafetyConfig};
+use scip2::{self as scip, Decoder, Event as ScipEvent, Repeat, ScanRange};
+use supervisor::{Hazards, Stops, Supervisor};
+
+pub use policy_core::robot::PERIOD_MS;
+/// Distance to the goal below which the robot stops, m: the training success radius.
+const GOAL_TOLERANCE_M: f32 = robot::GOAL_TOLERANCE as f32;
+/// The largest commanded speeds, m/s and rad/s: the Kobuki's rated speeds.
+const MAX_LINEAR: f32 = robot::MAX_LINEAR as f32;
+const MAX_ANGULAR: f32 = robot::MAX_ANGULAR as f32;
+/// Beams the policy reads.
+const BEAMS: usize = scip::BEAMS;
+
+/// Where the controller stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum State {
+    /// No goal: standing still.
+    Idle,
+    /// Driving to the goal.
+    Driving,
+    /// Within the tolerance of the goal: standing still.
+    GoalReached,
+    /// The supervisor holds a stop.
+    SafetyStop,
+}
+
+impl State {
+    /// Code of the state in the CAN status frame.
+    pub fn code(self) -> u8 {
+        match self {
+            State::Idle => 0,
+            State::Driving => 1,
+            State::GoalReached => 2,
+            State::SafetyStop => 3,
+        }
+    }
+}
+
+/// What one control cycle decided.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cycle {
+    /// The state after the cycle.
+    pub state: State,
+    /// The policy's action, if it ran.
+    pub action: Option<Action>,
+    /// What the safety field made of it, when the field is on and the policy ran.
+    pub safety: Option<Limited>,
+    /// The command that will be sent (a stop unless driving).
+    pub command: BaseControl,
+    /// The supervisor's verdict.
+    pub stops: Stops,
+    /// Distance to the goal, m (odometry).
+    pub distance_to_goal: Option<f32>,
+}
+
+/// Counters for tests, the SIL report and the CAN heartbeat.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Control cycles run.
+    pub cycles: u32,
+    /// Cycles that ended in a safety stop.
+    pub safety_stops: u32,
+    /// Valid feedback packets.
+    pub feedback_packets: u32,
+    /// Base bytes the packet finder dropped (garbage, bad checksums).
+    pub dropped_base_bytes: u32,
+    /// Complete, checked scans.
+    pub scans: u32,
+    /// Scans rejected by the decoder (checksums, framing, status).
+    pub rejected_scans: u32,
+    /// Policy steps that failed (e.g. a non-finite output): answered with a stop.
+    pub policy_errors: u32,
+    /// Cycles in which the safety field slowed the policy's command.
+    pub safety_interventions: u32,
+}
+
+/// The command that starts the laser: `MD` over steps 0..1079, every scan, until `QT`.
+pub fn laser_start(out: &mut [u8]) -> Result<usize, scip::CommandError> {
+    scip::Command::Continuous {
+        encoding: scip::Encoding::ThreeChar,
+        range: ScanRange::BEAMS,
+        repeat: Repeat::UNLIMITED,
+    }
+    .encode(out)
+}
+
+/// The navigation controller. `WIDTH` is the policy workspace capacity.
+#[derive(Clone, Debug)]
+pub struct Controller<'p, const WIDTH: usize = DEFAULT_WIDTH> {
+    policy: Policy<'p>,
+    workspace: Workspace<WIDTH>,
+    safety_field: Option<SafetyConfig>,
+    supervisor: Supervisor,
+    odometry: Odometry,
+    finder: PacketFinder,
+    laser: Decoder,
+    scan: [f32; BEAMS],
+    goal: Option<[f32; 2]>,
+    /// The command of the last cycle, before the supervisor's veto.
+    command: BaseControl,
+    state: State,
+    next_cycle_ms: Option<u64>,
+    counters: Counters,
+}
+
+impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
+    /// A controller at rest, with no goal, with the Kobuki's safety field
+    /// ([`SafetyConfig::KOBUKI`]).
+    pub fn new(policy: Policy<'p>) -> Self {
+        Controller {
+            policy,
+            workspace: Workspace::new(),
+            safety_field: Some(SafetyConfig::KOBUKI),
+            supervisor: Supervisor::default(),
+            odometry: Odometry::new(),
+            // Re-scanning the dropped bytes recovers packets that a corrupted length byte
+            // would otherwise swallow, and the tiling check rejects the 1 in 256 false headers
+            // whose XOR passes by chance (see `kobuki::finder`).
+            finder: PacketFinder::new(Resync::Rescan).with_tiling_check(),
+            laser: Decoder::new(),
+            scan: [f32::NAN; BEAMS],
+            goal: None,
+            command: BaseControl::STOP,
+            state: State::Idle,
+            next_cycle_ms: None,
+            counters: Counters::default(),
+        }
+    }
+
+    /// Sets the safety field's parameters, or turns it off (`None`).
+    pub fn set_safety_field(&mut self, field: Option<SafetyConfig>) {
+        self.safety_field = field;
+    }
+
+    /// Sets (or clears) the goal, in the odometry frame, metres.
+    pub fn set_goal(&mut self, goal: Option<[f32; 2]>) {
+        self.goal = goal.filter(|g| g.iter().all(|v| v.is_finite()));
+    }
+
+    /// The odometry pose.
+    pub fn pose(&self) -> Pose2D {
+        self.odometry.pose()
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// The state after the last cycle.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// Bytes from the laser, received at `now_ms`.
+    pub fn on_laser_bytes(&mut self, mut bytes: &[u8], now_ms: u64) {
+        while !bytes.is_empty() {
+            let (used, event) = self.laser.push(bytes);
+            match event {
+                Some(Ok(ScipEvent::Scan(scan))) => match scan.beams() {
+                    Some(beams) => {
+                        self.scan.copy_from_slice(beams);
+                        self.counters.scans = self.counters.scans.saturating_add(1);
+                        self.supervisor.on_scan(now_ms);
+                    }
+                    None => self.counters.rejected_scans = self.counters.rejected_scans.saturating_add(1),
+                },
+                Some(Ok(ScipEvent::Reply(_))) | None => {}
+                Some(Err(_)) => self.counters.rejected_scans = self.counters.rejected_scans.saturating_add(1),
+            }
+            bytes = bytes.get(used.max(1)..).unwrap_or(&[]);
+        }
+    }
+
+    /// The command to send now: the last cycle's, unless a stop holds.
+    fn safe_command(&self, now_ms: u64) -> BaseControl {
+        if self.state == State::Driving && !self.supervisor.check(now_ms).any() {
+            self.command
+        } else {
+            BaseControl::STOP
+        }
+    }
+
+    /// Bytes from the base, received at `now_ms`. Writes the answer (one base control packet
+    /// per valid feedback packet, at most as many as fit) into `out`; returns its length.
+    pub fn on_kobuki_bytes(&mut self, bytes: &[u8], now_ms: u64, out: &mut [u8]) -> usize {
+        let mut feedback_packets = 0usize;
+        let (odometry, supervisor, counters) = (&mut self.odometry, &mut self.supervisor, &mut self.counters);
+        self.finder.feed(bytes, |event| match event {
+            KobukiEvent::Packet(packet) => {
+                for feedback in packet.feedback().flatten() {
+                    if let Feedback::BasicSensorData(data) = feedback {
+                        odometry.update_from(&data);
+                        supervisor.on_feedback(
+                            now_ms,
+                            Hazards {
+                                bumper: data.bumper != 0,
+                                wheel_drop: data.wheel_drop != 0,
+                                cliff: data.cliff != 0,
+                            },
+                        );
+                        counters.feedback_packets = counters.feedback_packets.saturating_add(1);
+                        feedback_packets += 1;
+                    }
+                }
+            }
+            KobukiEvent::Dropped(dropped) => {
+                counters.dropped_base_bytes =
+                    counters.dropped_base_bytes.saturating_add(dropped.count as u32);
+            }
+        });
+        let command = Command::BaseControl(self.safe_command(now_ms));
+        let mut written = 0;
+        for _ in 0..feedback_packets {
+            match out.get_mut(written..).map(|rest| command.encode(rest)) {
+                Some(Ok(n)) => written += n,
+                _ => break,
+            }
+        }
+        written
+    }
+
+    /// Runs a control cycle if one is due at `now_ms` (every [`PERIOD_MS`] from the first
+    /// call); the command is sent with the next feedback packets.
+    pub fn tick(&mut self, now_ms: u64) -> Option<Cycle> {
+        let due = self.next_cycle_ms.unwrap_or(now_ms);
+        if now_ms < due {
+            return None;
+        }
+        self.next_cycle_ms = Some(due.saturating_add(PERIOD_MS).max(now_ms.saturating_add(1)));
+        self.counters.cycles = self.counters.cycles.saturating_add(1);
+        let stops = self.supervisor.check(now_ms);
+        let pose = self.odometry.pose();
+        let relative = self.goal.map(|[gx, gy]| {
+            let (dx, dy) = (gx - pose.x, gy - pose.y);
+            let (s, c) = (libm::sinf(pose.heading), libm::cosf(pose.heading));
+            Target { x: c * dx + s * dy, y: -s * dx + c * dy }
+        });
+        let distance = relative.map(|t| libm::hypotf(t.x, t.y));
+        let mut action = None;
+        let mut safety = None;
+        self.command = BaseControl::STOP;
+        self.state = match (relative, distance) {
+            (None, _) => State::Idle,
+            (_, Some(d)) if d < GOAL_TOLERANCE_M => State::GoalReached,
+            _ if stops.any() => State::SafetyStop,
+            (Some(target), _) => match self.policy.step(&self.scan, target, &mut self.workspace) {
+                Ok((a, _report)) => {
+                    let mut v = a.v.clamp(-MAX_LINEAR, MAX_LINEAR);
+                    let mut omega = a.omega.clamp(-MAX_ANGULAR, MAX_ANGULAR);
+                    if let Some(field) = &self.safety_field {
+                        let limited = safety::limit(field, &self.scan, v, omega);
+                        if limited.intervened {
+                            self.counters.safety_interventions =
+                                self.counters.safety_interventions.saturating_add(1);
+                        }
+                        (v, omega) = (limited.v, limited.omega);
+                        safety = Some(limited);
+                    }
+                    self.command = kobuki::velocity_commands(f64::from(v), f64::from(omega));
+                    action = Some(a);
+                    State::Driving
+                }
+                Err(_) => {
+                    self.counters.policy_errors = self.counters.policy_errors.saturating_add(1);
+                    State::SafetyStop
+                }
+            },
+        };
+        if self.state == State::SafetyStop {
+            self.counters.safety_stops = self.counters.safety_stops.saturating_add(1);
+        }
+        Some(Cycle {
+            state: self.state,
+            action,
+            safety,
+            command: self.safe_command(now_ms),
+            stops,
+            distance_to_goal: distance,
+        })
+    }
+}

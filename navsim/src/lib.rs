@@ -1,0 +1,14 @@
+//! `navsim`: the world the policies navigate, free of learning code so that the SIL harness
+//! and the firmware tools reuse it without the learning stack. Its layers, each using only
+//! the ones above it:
+//!
+//! - [`rng`]: the normal sampler and the seed mixer every random stream uses;
+//! - [`sim`]: grids, the laser, the Kobuki's differential drive, episodes, rewards and domain
+//!   randomisation;
+//! - [`maps`]: map_server files, the built-in rooms, procedural families, rendering;
+//! - [`pairs`]: the fixed start/target pairs every model is evaluated on.
+
+pub mod maps;
+pub mod pairs;
+pub mod rng;
+pub mod sim;

@@ -64,7 +64,9 @@ pub fn answer(
     let (action, _report) =
         policy.step(&request.scan, request.target, workspace).map_err(|e| format!("no action: {e}"))?;
     let len = policy.model().header().observation.observation_len();
-    Ok(json!({ "v": action.v, "w": action.omega, "obs": workspace.observation(len) }))
+    Ok(
+        json!({ "v": action.v, "w": action.omega, "obs": workspace.observation(len).ok_or("the observation is longer than the workspace")? }),
+    )
 }
 
 /// Counts of a finished run.

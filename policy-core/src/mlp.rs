@@ -30,9 +30,10 @@ impl<const WIDTH: usize> Workspace<WIDTH> {
         Workspace { observation: [0.0; MAX_OBSERVATION], real: [[0.0; WIDTH]; 2], quantised: [[0; WIDTH]; 2] }
     }
 
-    /// The observation written by the last [`crate::Policy::step`] (length `sectors + 2`).
-    pub fn observation(&self, len: usize) -> &[f32] {
-        self.observation.get(..len).unwrap_or(&self.observation)
+    /// The first `len` values of the observation written by the last [`crate::Policy::step`]
+    /// (`sectors + 2` of them); `None` if `len` exceeds the buffer.
+    pub fn observation(&self, len: usize) -> Option<&[f32]> {
+        self.observation.get(..len)
     }
 }
 
@@ -64,6 +65,12 @@ pub enum InferError {
     NonFiniteInput,
     /// The network produced NaN or an infinity (possible only for f32 weights that overflow).
     NonFiniteOutput,
+    /// A layer's input or output does not fit the workspace buffers (cannot happen after
+    /// the workspace check; reported rather than run on a truncated layer).
+    LayerOutsideWorkspace {
+        /// Layer index, from 0.
+        layer: usize,
+    },
 }
 
 impl core::fmt::Display for InferError {
@@ -77,6 +84,9 @@ impl core::fmt::Display for InferError {
             }
             InferError::NonFiniteInput => write!(f, "input is not finite"),
             InferError::NonFiniteOutput => write!(f, "network output is not finite"),
+            InferError::LayerOutsideWorkspace { layer } => {
+                write!(f, "layer {layer} does not fit the workspace buffers")
+            }
         }
     }
 }
@@ -128,7 +138,7 @@ pub(crate) fn forward_f32<const WIDTH: usize>(
     input: &[f32],
     buffers: &mut [[f32; WIDTH]; 2],
     on_layer: &mut impl FnMut(usize),
-) -> [f32; ACTIONS] {
+) -> Result<[f32; ACTIONS], InferError> {
     let header = model.header();
     let [front, back] = buffers;
     let (mut src, mut dst) = (front, back);
@@ -142,10 +152,11 @@ pub(crate) fn forward_f32<const WIDTH: usize>(
         let outputs = usize::from(outputs);
         let is_output = index + 1 == layers.len();
         let activation = if is_output { Activation::Tanh } else { header.hidden_activation };
-        let x = src.get(..width).unwrap_or(&[]);
+        let outside = InferError::LayerOutsideWorkspace { layer: index };
+        let x = src.get(..width).ok_or(outside)?;
         let rows = layer.weights.chunks_exact(4 * width.max(1));
         let (bias, _) = layer.bias.as_chunks::<4>();
-        let y: &mut [f32] = if is_output { &mut out } else { dst.get_mut(..outputs).unwrap_or(&mut []) };
+        let y: &mut [f32] = if is_output { &mut out } else { dst.get_mut(..outputs).ok_or(outside)? };
         for ((y, row), b) in y.iter_mut().zip(rows).zip(bias) {
             *y = activate(activation, dot_f32(row, x) + f32::from_le_bytes(*b));
         }
@@ -153,5 +164,5 @@ pub(crate) fn forward_f32<const WIDTH: usize>(
         core::mem::swap(&mut src, &mut dst);
         width = outputs;
     }
-    out
+    Ok(out)
 }

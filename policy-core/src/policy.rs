@@ -86,9 +86,9 @@ impl<'a> Policy<'a> {
     ) -> Result<[f32; 2], InferError> {
         check_input::<WIDTH>(&self.model, observation)?;
         let out = match self.model.header().numeric {
-            NumericKind::F32 => forward_f32(&self.model, observation, &mut workspace.real, &mut on_layer),
+            NumericKind::F32 => forward_f32(&self.model, observation, &mut workspace.real, &mut on_layer)?,
             NumericKind::Int8 => {
-                forward_int8(&self.model, observation, &mut workspace.quantised, &mut on_layer)
+                forward_int8(&self.model, observation, &mut workspace.quantised, &mut on_layer)?
             }
         };
         if out.iter().all(|t| t.is_finite()) { Ok(out) } else { Err(InferError::NonFiniteOutput) }
@@ -126,7 +126,11 @@ impl<'a> Policy<'a> {
         let config = &self.model.header().observation;
         let report = observe(config, scan, target, &mut workspace.observation)?;
         let observation = workspace.observation;
-        let action = self.act(observation.get(..config.observation_len()).unwrap_or(&[]), workspace)?;
+        let len = config.observation_len();
+        let observation = observation
+            .get(..len)
+            .ok_or(InferError::InputLength { expected: len, found: observation.len() })?;
+        let action = self.act(observation, workspace)?;
         Ok((action, report))
     }
 }

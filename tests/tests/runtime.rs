@@ -71,6 +71,12 @@ fn exported_f32_weights_are_the_parameters_bit_for_bit() {
             record.weights.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect();
         assert_eq!(decoded, layer.weights);
     }
+    assert_eq!(trainer::export::import_f32(policy.model()).unwrap(), params, "import inverts export");
+    let calibration = observations(&ObsConfig::V2R, 50, 2);
+    let int8 =
+        export(&params, &spec(NumericKind::Int8, Activation::Tanh, ObsConfig::V2R, &calibration)).unwrap();
+    let int8 = Policy::from_bytes(&int8).unwrap();
+    assert_eq!(trainer::export::import_f32(int8.model()), Err(trainer::export::NotF32));
 }
 
 #[test]
@@ -146,7 +152,7 @@ fn bad_inputs_are_errors_and_bad_beams_still_give_a_finite_action() {
     let (action, report) = policy.step(&scan, Target { x: 2.0, y: 1.0 }, &mut ws).unwrap();
     assert!(action.v.is_finite() && action.omega.is_finite());
     assert_eq!((report.invalid_beams, report.no_return_beams), (2, 1));
-    assert_eq!(ws.observation(38)[16], 1.0, "the sector holding the NaN reads as touching");
+    assert_eq!(ws.observation(38).unwrap()[16], 1.0, "the sector holding the NaN reads as touching");
     assert!(matches!(
         policy.step(&scan, Target { x: f32::NAN, y: 0.0 }, &mut ws),
         Err(StepError::Observation(obs::ObsError::TargetNotFinite))

@@ -19,9 +19,24 @@ pub const OBSERVATION_SCALE: f32 = 1.0 / 127.0;
 pub const SEED_RL_ACTIONS: [ActionRange; 2] =
     [ActionRange { lo: 0.0, hi: 1.0 }, ActionRange { lo: -1.0, hi: 1.0 }];
 
-/// The parameters of an f32 weights file (the inverse of an f32 [`export`]); the caller checks
-/// that `model` is f32.
-pub fn import_f32(model: &policy_core::weights::Model<'_>) -> MlpParams {
+/// An int8 weights file where an f32 one is needed: its int8 weights are not the network's
+/// parameters (quantisation lost the rest), so they are not read as if they were.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NotF32;
+
+impl std::fmt::Display for NotF32 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "an int8 weights file: give the f32 export of the network")
+    }
+}
+
+impl std::error::Error for NotF32 {}
+
+/// The parameters of an f32 weights file (the inverse of an f32 [`export`]).
+pub fn import_f32(model: &policy_core::weights::Model<'_>) -> Result<MlpParams, NotF32> {
+    if model.header().numeric != NumericKind::F32 {
+        return Err(NotF32);
+    }
     let le_f32 = |bytes: &[u8]| -> Vec<f32> {
         bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
     };
@@ -36,7 +51,7 @@ pub fn import_f32(model: &policy_core::weights::Model<'_>) -> MlpParams {
             bias: le_f32(l.bias),
         })
         .collect();
-    MlpParams { layers }
+    Ok(MlpParams { layers })
 }
 
 /// Everything about an export except the parameters.

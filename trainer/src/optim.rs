@@ -107,7 +107,10 @@ mod tests {
         let flat = |k: usize| -> Vec<f64> {
             (0..start.parameter_count()).map(|i| ((i * k) % 7) as f64 - 3.0).collect()
         };
-        let (a, b) = (Gradients::from_flat(&start, &flat(3)), Gradients::from_flat(&start, &flat(5)));
+        let (a, b) = (
+            Gradients::from_flat(&start, &flat(3)).unwrap(),
+            Gradients::from_flat(&start, &flat(5)).unwrap(),
+        );
         let mut sum = a.clone();
         sum.add_assign(&b);
         let (mut parts_net, mut sum_net) = (start.clone(), start.clone());

@@ -334,7 +334,10 @@ impl Recipe {
                 let (data, _) = record(Arc::new(worlds), observation, *n, budget.seed, false)?;
                 data.save(&demos)?;
             }
-            if !il.exists() {
+            let recipe = format!("zoo {} il steps={}", self.name, budget.il_steps);
+            if il.exists() {
+                check_stale_il(&il, &recipe)?;
+            } else {
                 let data = Demonstrations::load(&demos)?;
                 eprintln!(
                     "{}: behaviour cloning, {} steps on {} pairs",
@@ -348,7 +351,6 @@ impl Recipe {
                     progress: true,
                     ..BcConfig::default()
                 };
-                let recipe = format!("zoo {} il steps={}", self.name, budget.il_steps);
                 let name = format!("IL {set}");
                 let (file, log) = clone_to_weights(&data, &self.hidden(), self.v2r, config, &name, &recipe)?;
                 if let Some(last) = log.last() {
@@ -382,9 +384,58 @@ impl Recipe {
     }
 }
 
+/// An `il.postcard` left by an earlier run is reused only if it was made by the same recipe
+/// and budget (its provenance's recipe, `zoo NAME il steps=N`); otherwise reusing it would
+/// silently train from a different network than the one asked for.
+fn check_stale_il(il: &Path, recipe: &str) -> Result<(), Box<dyn std::error::Error>> {
+    let bytes = std::fs::read(il).map_err(|e| format!("{}: {e}", il.display()))?;
+    let model =
+        policy_core::weights::Model::from_bytes(&bytes).map_err(|e| format!("{}: {e}", il.display()))?;
+    let found = model.header().provenance.recipe;
+    if found == recipe {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} was made by `{found}`, this run asks for `{recipe}`: remove it to clone again, or give the budget it was made with",
+            il.display()
+        )
+        .into())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_leftover_il_network_of_another_budget_is_refused_not_reused() {
+        use crate::export::{ExportSpec, SEED_RL_ACTIONS, export};
+        use policy_core::weights::{Activation, Provenance};
+        let recipe = "zoo c1000+CPO il steps=3000";
+        let spec = ExportSpec {
+            numeric: NumericKind::F32,
+            hidden_activation: Activation::Tanh,
+            observation: ObsConfig::PAPER,
+            actions: SEED_RL_ACTIONS,
+            provenance: Provenance {
+                model: "IL c1000",
+                recipe,
+                iterations: 0,
+                seed: 1,
+                git_commit: "unknown",
+            },
+            calibration: &[],
+        };
+        let file = export(&crate::params::MlpParams::he_init(&[38, 4, 2], 1), &spec).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let il = dir.path().join("il.postcard");
+        std::fs::write(&il, &file).unwrap();
+        assert!(check_stale_il(&il, recipe).is_ok());
+        let error = check_stale_il(&il, "zoo c1000+CPO il steps=100").unwrap_err().to_string();
+        assert!(error.contains("steps=3000") && error.contains("steps=100"), "{error}");
+        std::fs::write(&il, b"not a weights file").unwrap();
+        assert!(check_stale_il(&il, recipe).unwrap_err().to_string().contains("il.postcard"));
+    }
 
     #[test]
     fn every_table_ii_model_is_there_once_with_a_valid_demonstration_set() {

@@ -162,3 +162,34 @@ fn the_command_line_lists_generates_and_renders() {
     assert!(!failed.status.success());
     assert!(String::from_utf8_lossy(&failed.stderr).contains("tm9"));
 }
+
+#[test]
+fn rl_resume_rejects_the_settings_it_would_ignore() {
+    let dir = temp_dir("resume-flags");
+    let out = dir.join("run");
+    for flag in [&["--maps", "simple"][..], &["--seed", "3"], &["--v2r"], &["--init", "x.postcard"]] {
+        let args = [&["rl", "--out", out.to_str().unwrap(), "--resume"][..], flag].concat();
+        let run = trainer(&args);
+        assert!(!run.status.success());
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(stderr.contains("--resume") && stderr.contains(flag[0]), "{stderr}");
+    }
+    assert!(!out.exists(), "nothing was started");
+}
+
+#[test]
+fn export_of_a_checkpoint_names_the_model_after_its_run() {
+    let dir = temp_dir("export-name");
+    let out = dir.join("policy.postcard");
+    let checkpoint = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/checkpoint.bin");
+    let run = trainer(&["export", "--checkpoint", checkpoint, "--out", out.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    let model = policy_core::weights::Model::from_bytes(&bytes).unwrap();
+    assert_eq!(model.header().provenance.model, "c1000+CPO");
+    let named =
+        trainer(&["export", "--checkpoint", checkpoint, "--name", "mine", "--out", out.to_str().unwrap()]);
+    assert!(named.status.success());
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(policy_core::weights::Model::from_bytes(&bytes).unwrap().header().provenance.model, "mine");
+}

@@ -18,7 +18,7 @@ fn an_imported_il_graph_computes_what_tensorflow_computed() {
     let model = Model::from_bytes(&file).unwrap();
     assert_eq!(model.header().provenance.model, "tiny");
     assert_eq!(model.header().actions, SEED_IL_ACTIONS);
-    let params = import_f32(&model);
+    let params = import_f32(&model).unwrap();
     assert_eq!(params.sizes(), vec![38, 5, 4, 3, 2]);
     let inputs = reference["inputs"].as_array().unwrap();
     let outputs = reference["model_inference"].as_array().unwrap();

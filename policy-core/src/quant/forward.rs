@@ -2,6 +2,7 @@
 
 use super::Requant;
 use super::tanh::tanh_q12_to_q15;
+use crate::mlp::InferError;
 use crate::weights::{ACTIONS, Activation, LayerRecord, Model};
 
 /// Requantised tanh layers produce Q3.12 in an i16.
@@ -38,7 +39,7 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
     input: &[f32],
     buffers: &mut [[i8; WIDTH]; 2],
     on_layer: &mut impl FnMut(usize),
-) -> [f32; ACTIONS] {
+) -> Result<[f32; ACTIONS], InferError> {
     let header = model.header();
     let [front, back] = buffers;
     let (mut src, mut dst) = (front, back);
@@ -50,13 +51,14 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
     let mut out = [0.0f32; ACTIONS];
     for (index, (layer, &outputs)) in layers.iter().zip(header.layer_sizes.iter().skip(1)).enumerate() {
         let outputs = usize::from(outputs);
-        let x = src.get(..width).unwrap_or(&[]);
+        let outside = InferError::LayerOutsideWorkspace { layer: index };
+        let x = src.get(..width).ok_or(outside)?;
         if index + 1 == layers.len() {
             for (y, (acc, r)) in out.iter_mut().zip(accumulators(layer, x)) {
                 *y = tanh_q15(acc, r) as f32 / 32768.0;
             }
         } else {
-            let y = dst.get_mut(..outputs).unwrap_or(&mut []);
+            let y = dst.get_mut(..outputs).ok_or(outside)?;
             for (y, (acc, r)) in y.iter_mut().zip(accumulators(layer, x)) {
                 *y = match header.hidden_activation {
                     Activation::Tanh => q15_to_int8(tanh_q15(acc, r)),
@@ -68,7 +70,7 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
         core::mem::swap(&mut src, &mut dst);
         width = outputs;
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -56,9 +56,11 @@ pub struct ExportArgs {
     /// Numeric kind of the file.
     #[arg(long, value_enum, default_value = "f32")]
     pub numeric: Numeric,
-    /// Model name stored in the file's provenance.
-    #[arg(long, default_value = "example-random")]
-    pub name: String,
+    /// Model name stored in the file's provenance [default: the run's name for --checkpoint
+    /// (the folder holding `checkpoint.bin`, or the zoo folder above its `rl/`),
+    /// "example-random" for --init he, "homing-baseline" for --init homing].
+    #[arg(long)]
+    pub name: Option<String>,
     /// Git commit stored in the file's provenance [default: `git rev-parse HEAD` of the current
     /// directory, or "unknown"].
     #[arg(long)]
@@ -66,6 +68,15 @@ pub struct ExportArgs {
     /// Output file.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// The name of the run a checkpoint belongs to: the folder holding it, or for a zoo run
+/// (`NAME/rl/checkpoint.bin`) the recipe folder above.
+fn run_name(checkpoint: &std::path::Path) -> Option<String> {
+    let absolute = std::path::absolute(checkpoint).ok()?;
+    let folder = absolute.parent()?;
+    let folder = if folder.file_name()? == "rl" { folder.parent()? } else { folder };
+    Some(folder.file_name()?.to_string_lossy().into_owned())
 }
 
 pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
@@ -77,7 +88,13 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
     let Some(init) = args.init else {
         let path = args.checkpoint.as_ref().ok_or("give --init or --checkpoint")?;
         let c = Checkpoint::load(path)?;
-        let file = export_checkpoint(&c, numeric, &args.name, &git_commit)?;
+        let name = match &args.name {
+            Some(name) => name.clone(),
+            None => run_name(path).ok_or_else(|| {
+                format!("{}: no run folder to name the model after; give --name", path.display())
+            })?,
+        };
+        let file = export_checkpoint(&c, numeric, &name, &git_commit)?;
         write_atomically(&args.out, &file)?;
         eprintln!("wrote {} ({} bytes, iteration {})", args.out.display(), file.len(), c.iteration);
         return Ok(());
@@ -86,6 +103,10 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         (Init::Homing, _) | (_, Observation::Paper) => ObsConfig::PAPER,
         (_, Observation::V2r) => ObsConfig::V2R,
     };
+    let name = args.name.clone().unwrap_or_else(|| match init {
+        Init::He => "example-random".to_string(),
+        Init::Homing => "homing-baseline".to_string(),
+    });
     let (params, recipe) = match init {
         Init::He => {
             let mut sizes = vec![observation.observation_len()];
@@ -101,7 +122,7 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         observation,
         actions: SEED_RL_ACTIONS,
         provenance: Provenance {
-            model: &args.name,
+            model: &name,
             recipe: &recipe,
             iterations: 0,
             seed: args.seed,

@@ -26,6 +26,26 @@ pub enum RewardArg {
 }
 
 /// `trainer rl`.
+/// The flags a resumed run cannot take: its settings are the checkpoint's, so giving one of
+/// these with `--resume` is an error rather than silently ignored (only `--iterations` may
+/// extend the run).
+const RESUME_IGNORES: [&str; 14] = [
+    "init",
+    "algo",
+    "reward",
+    "maps",
+    "steps",
+    "environments",
+    "cost_limit",
+    "collision_penalty",
+    "max_kl",
+    "fisher_subsample",
+    "hidden",
+    "v2r",
+    "seed",
+    "checkpoint_every",
+];
+
 #[derive(clap::Args)]
 pub struct RlArgs {
     /// Run folder: config.json, metrics.csv, checkpoint.bin.
@@ -33,7 +53,7 @@ pub struct RlArgs {
     pub out: PathBuf,
     /// Continue the run in --out from its checkpoint (its settings are kept; --iterations may
     /// extend it).
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = RESUME_IGNORES)]
     pub resume: bool,
     /// Start from this policy: an f32 weights file from `trainer il` or a checkpoint
     /// [default: He initialisation with v in [0, 1] m/s, omega in [-1, 1] rad/s].

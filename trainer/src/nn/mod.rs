@@ -206,10 +206,10 @@ impl Gradients {
     }
 
     /// Gradients shaped like `net` from a flat vector in [`Mlp::flat`]'s order.
-    pub fn from_flat(net: &Mlp, flat: &[f64]) -> Self {
+    pub fn from_flat(net: &Mlp, flat: &[f64]) -> Result<Self, ParameterCount> {
         let mut g = Gradients::zeros(net);
-        unflatten(&mut g.weights, &mut g.biases, flat);
-        g
+        unflatten(&mut g.weights, &mut g.biases, flat)?;
+        Ok(g)
     }
 }
 
@@ -231,11 +231,36 @@ fn flatten(weights: &[DMatrix<f32>], biases: &[DVector<f32>]) -> Vec<f64> {
     tensors(weights, biases).flatten().map(|&v| f64::from(v)).collect()
 }
 
-fn unflatten(weights: &mut [DMatrix<f32>], biases: &mut [DVector<f32>], flat: &[f64]) {
-    let mut values = flat.iter();
-    for v in tensors_mut(weights, biases).flatten() {
-        *v = values.next().copied().unwrap_or(0.0) as f32;
+/// A flat parameter vector whose length is not the network's parameter count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParameterCount {
+    /// The network's parameter count.
+    pub expected: usize,
+    /// Values given.
+    pub found: usize,
+}
+
+impl std::fmt::Display for ParameterCount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} parameter values for a network of {}", self.found, self.expected)
     }
+}
+
+impl std::error::Error for ParameterCount {}
+
+fn unflatten(
+    weights: &mut [DMatrix<f32>],
+    biases: &mut [DVector<f32>],
+    flat: &[f64],
+) -> Result<(), ParameterCount> {
+    let expected: usize = tensors(weights, biases).map(<[f32]>::len).sum();
+    if flat.len() != expected {
+        return Err(ParameterCount { expected, found: flat.len() });
+    }
+    for (v, &x) in tensors_mut(weights, biases).flatten().zip(flat) {
+        *v = x as f32;
+    }
+    Ok(())
 }
 
 /// An inverted-dropout mask: each entry is 1/keep with probability `keep` and 0 otherwise,
@@ -282,8 +307,8 @@ impl Mlp {
     }
 
     /// Sets all parameters from a vector in [`Mlp::flat`]'s order.
-    pub fn set_flat(&mut self, flat: &[f64]) {
-        unflatten(&mut self.weights, &mut self.biases, flat);
+    pub fn set_flat(&mut self, flat: &[f64]) -> Result<(), ParameterCount> {
+        unflatten(&mut self.weights, &mut self.biases, flat)
     }
 
     /// The directional derivative of the output along the parameter direction `direction`
@@ -560,6 +585,23 @@ mod tests {
     }
 
     #[test]
+    fn a_flat_vector_of_the_wrong_length_is_an_error_and_changes_nothing() {
+        // [3, 4, 2]: 3x4 + 4x2 weights and 4 + 2 biases = 26 parameters.
+        let mut net =
+            Mlp::from_params(&MlpParams::he_init(&[3, 4, 2], 5), Activation::Tanh, Activation::Tanh);
+        let before = net.flat();
+        assert_eq!(before.len(), 26);
+        for wrong in [0, 25, 27] {
+            let error = net.set_flat(&vec![1.0; wrong]).unwrap_err();
+            assert_eq!(error, ParameterCount { expected: 26, found: wrong });
+            assert_eq!(Gradients::from_flat(&net, &vec![1.0; wrong]).unwrap_err(), error);
+        }
+        assert_eq!(net.flat(), before, "nothing was written");
+        net.set_flat(&[0.5; 26]).unwrap();
+        assert!(net.flat().iter().all(|&v| v == 0.5));
+    }
+
+    #[test]
     fn jvp_matches_a_central_finite_difference_of_the_output() {
         for (hidden, output) in [(Activation::Tanh, Activation::Tanh), (Activation::Relu, Activation::Linear)]
         {
@@ -567,13 +609,13 @@ mod tests {
             let x = batch(5, 6);
             let direction: Vec<f64> =
                 (0..net.parameter_count()).map(|k| ((k * 31 % 17) as f64 / 17.0) - 0.5).collect();
-            let jvp = net.jvp(&net.forward(&x), &Gradients::from_flat(&net, &direction));
+            let jvp = net.jvp(&net.forward(&x), &Gradients::from_flat(&net, &direction).unwrap());
             let eps = 1e-3;
             let shifted = |sign: f64| {
                 let mut n = net.clone();
                 let p: Vec<f64> =
                     net.flat().iter().zip(&direction).map(|(p, d)| p + sign * eps * d).collect();
-                n.set_flat(&p);
+                n.set_flat(&p).unwrap();
                 n.forward(&x).output().clone()
             };
             let (plus, minus) = (shifted(1.0), shifted(-1.0));
@@ -591,7 +633,7 @@ mod tests {
     fn chunked_passes_equal_one_pass_and_flat_parameters_round_trip() {
         let net = Mlp::from_params(&MlpParams::he_init(&[6, 9, 2], 3), Activation::Tanh, Activation::Tanh);
         let mut copy = net.clone();
-        copy.set_flat(&net.flat());
+        copy.set_flat(&net.flat()).unwrap();
         assert_eq!(copy, net);
         // More than one group of chunks, the last chunk partial.
         let x = batch(6, (GROUP + 1) * CHUNK + 37);

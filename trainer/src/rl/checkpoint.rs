@@ -65,7 +65,8 @@ impl NetState {
         });
         let hidden = if self.relu { Activation::Relu } else { Activation::Tanh };
         let mut net = Mlp::from_params(&MlpParams { layers: layers.collect() }, hidden, output);
-        net.set_flat(&self.params.iter().map(|&v| f64::from(v)).collect::<Vec<_>>());
+        net.set_flat(&self.params.iter().map(|&v| f64::from(v)).collect::<Vec<_>>())
+            .map_err(|_| CheckpointError::Shape { sizes: self.sizes.clone(), params: self.params.len() })?;
         Ok(net)
     }
 }

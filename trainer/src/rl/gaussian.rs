@@ -8,7 +8,7 @@
 //! terms; its products come from one forward-mode and one backward pass (no Hessian of the KL
 //! is formed).
 
-use crate::nn::{Forward, Gradients, Mlp};
+use crate::nn::{Forward, Gradients, Mlp, ParameterCount};
 use nalgebra::DMatrix;
 use policy_core::weights::ActionRange;
 use rand::Rng;
@@ -39,11 +39,15 @@ impl GaussianPolicy {
         p
     }
 
-    /// Sets parameters from the flat order.
-    pub fn set_flat(&mut self, flat: &[f64]) {
-        let n = flat.len().saturating_sub(2);
-        self.net.set_flat(&flat[..n]);
-        self.log_std = [flat[n], flat[n + 1]];
+    /// Sets parameters from the flat order: the network's, then the two log-stds.
+    pub fn set_flat(&mut self, flat: &[f64]) -> Result<(), ParameterCount> {
+        let too_short = ParameterCount { expected: self.net.parameter_count() + 2, found: flat.len() };
+        let [network @ .., log_std_v, log_std_omega] = flat else { return Err(too_short) };
+        self.net
+            .set_flat(network)
+            .map_err(|e| ParameterCount { expected: e.expected + 2, found: flat.len() })?;
+        self.log_std = [*log_std_v, *log_std_omega];
+        Ok(())
     }
 
     /// sigma of (v, omega).
@@ -148,8 +152,14 @@ impl GaussianPolicy {
     /// forward passes `forwards` (of the current network), plus `damping` v, for each v of
     /// `vs`. The vectors share each chunk's pass; each product is the same as alone.
     pub fn fisher_vector_products(&self, forwards: &[Forward], vs: &[&[f64]], damping: f64) -> Vec<Vec<f64>> {
-        let directions: Vec<Gradients> =
-            vs.iter().map(|v| Gradients::from_flat(&self.net, &v[..v.len() - 2])).collect();
+        let directions: Vec<Gradients> = vs
+            .iter()
+            .map(|v| {
+                let network = &v[..v.len().saturating_sub(2)];
+                Gradients::from_flat(&self.net, network)
+                    .expect("CG directions have the policy's parameter count")
+            })
+            .collect();
         let s = self.std();
         let n: usize = forwards.iter().map(|f| f.output().ncols()).sum();
         let scale = 1.0 / n.max(1) as f64;
@@ -200,13 +210,28 @@ mod tests {
         }
     }
 
+    #[test]
+    fn set_flat_takes_the_network_then_both_log_stds_and_rejects_any_other_length() {
+        let mut pi = policy();
+        let n = pi.net.parameter_count(); // 26
+        for wrong in [0, 1, n, n + 1, n + 3] {
+            assert_eq!(pi.set_flat(&vec![0.1; wrong]), Err(ParameterCount { expected: n + 2, found: wrong }));
+        }
+        assert_eq!(pi.flat(), policy().flat(), "nothing was written");
+        let mut flat = vec![0.25; n];
+        flat.extend([-1.0, -2.0]);
+        pi.set_flat(&flat).unwrap();
+        assert_eq!(pi.log_std, [-1.0, -2.0]);
+        assert_eq!(pi.flat(), flat);
+    }
+
     fn states(n: usize) -> DMatrix<f32> {
         DMatrix::from_fn(3, n, |i, j| ((i * 5 + j * 3) as f32 * 0.71).sin())
     }
 
     fn kl_at(old: &GaussianPolicy, theta: &[f64], x: &DMatrix<f32>) -> f64 {
         let mut p = old.clone();
-        p.set_flat(theta);
+        p.set_flat(theta).unwrap();
         let old_means = old.means(old.net.forward(x).output());
         p.mean_kl(&p.means(p.net.forward(x).output()), old, &old_means)
     }
@@ -264,7 +289,7 @@ mod tests {
         let g = g.remove(0);
         let objective = |theta: &[f64]| {
             let mut p = pi.clone();
-            p.set_flat(theta);
+            p.set_flat(theta).unwrap();
             let lp = p.log_probs(&p.means(p.net.forward(&x).output()), &actions);
             lp.iter().zip(&w).map(|(l, w)| l * w).sum::<f64>()
         };

@@ -262,7 +262,7 @@ impl Learner {
         let mut trial = self.policy.clone();
         let mut accepted_kl = 0.0;
         let found = line_search(&theta, &step.direction, c.backtracks, c.backtrack_ratio, |candidate| {
-            trial.set_flat(candidate);
+            trial.set_flat(candidate).expect("a line-search candidate has the policy's parameter count");
             let means = trial.means(&trial.net.predict_chunks(&batch.observations));
             let kl = trial.mean_kl(&means, policy, &old_means);
             let log_probs = trial.log_probs(&means, &batch.actions);
@@ -279,7 +279,7 @@ impl Learner {
         timings.line_search = clock.elapsed().as_secs_f64();
         match found {
             Some((theta, fraction)) => {
-                self.policy.set_flat(&theta);
+                self.policy.set_flat(&theta).expect("the accepted step has the policy's parameter count");
                 (step.case, fraction, accepted_kl)
             }
             None => (step.case, 0.0, 0.0),

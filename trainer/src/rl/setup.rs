@@ -50,7 +50,11 @@ pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(Gaussia
                     format!("{}: its hidden activation differs from this run's", path.display()).into()
                 );
             }
-            let net = Mlp::from_params(&import_f32(&model), hidden, Activation::Tanh);
+            let net = Mlp::from_params(
+                &import_f32(&model).map_err(|e| format!("{}: {e}", path.display()))?,
+                hidden,
+                Activation::Tanh,
+            );
             (net, h.actions, format!("{} ({})", path.display(), h.provenance.model))
         }
         Err(e) => return Err(format!("{}: {e}", path.display()).into()),

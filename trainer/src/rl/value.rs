@@ -109,7 +109,8 @@ pub fn fit(
     let sub = net.forward_chunks(&every_kth_column(x, config.fisher_subsample));
     let m: usize = sub.iter().map(|f| f.output().ncols()).sum();
     let fvp = |v: &[f64]| {
-        let direction = Gradients::from_flat(net, v);
+        let direction =
+            Gradients::from_flat(net, v).expect("CG directions have the value net's parameter count");
         let scale = 1.0 / (m.max(1) as f64 * variance);
         let mut out = net.backward_chunks(&sub, 1, |_, f| {
             vec![net.jvp(f, &direction).map(|t| (f64::from(t) * scale) as f32)]
@@ -128,7 +129,7 @@ pub fn fit(
     let mut trial = net.clone();
     let mut after = before;
     let accepted = line_search(&theta, &full, config.backtracks, config.backtrack_ratio, |candidate| {
-        trial.set_flat(candidate);
+        trial.set_flat(candidate).expect("a line-search candidate has the value net's parameter count");
         let p: Vec<f64> = trial.predict_chunks(x).iter().map(|&v| f64::from(v)).collect();
         let kl = p.iter().zip(old).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / (2.0 * variance * n);
         let ok = mse(&p, targets) < old_mse && kl < config.max_kl;
@@ -138,7 +139,7 @@ pub fn fit(
         ok
     });
     if let Some((theta, _)) = accepted.as_ref() {
-        net.set_flat(theta);
+        net.set_flat(theta).expect("the accepted step has the value net's parameter count");
     }
     ValueFit { explained_variance_before: before, explained_variance_after: after }
 }
@@ -167,7 +168,7 @@ mod tests {
         assert_eq!(pass.predictions, reference);
         let mse_at = |theta: &[f64]| {
             let mut n = net.clone();
-            n.set_flat(theta);
+            n.set_flat(theta).unwrap();
             let p: Vec<f64> = n.forward(&x).output().iter().map(|&v| f64::from(v)).collect();
             mse(&p, &y)
         };

@@ -121,14 +121,17 @@ fn goal_tunnel_and_heartbeat_cross_the_bus() {
     assert_eq!(heartbeat.cycle_time_100us, 8);
 }
 
+/// Reported as ignored unless asked for: it needs a vcan0 interface (`modprobe vcan; ip link
+/// add vcan0 type vcan; ip link set up vcan0`); `.ci/run` runs it where vcan0 exists.
 #[cfg(feature = "socketcan")]
 #[test]
-fn a_goal_over_vcan0_where_it_exists() {
+#[ignore = "needs a vcan0 interface"]
+fn a_goal_over_vcan0() {
     use embedded_can::blocking::Can;
-    if !std::path::Path::new("/sys/class/net/vcan0").exists() {
-        eprintln!("skipped: no vcan0 interface on this machine (the vcan kernel module is not loaded)");
-        return;
-    }
+    assert!(
+        std::path::Path::new("/sys/class/net/vcan0").exists(),
+        "no vcan0 interface on this machine (the vcan kernel module is not loaded)"
+    );
     let tx = firmware_sim::can_bridge::open_socketcan("vcan0").unwrap();
     let mut rx = firmware_sim::can_bridge::open_socketcan("vcan0").unwrap();
     let mut host = HostBridge::new(tx);

@@ -85,26 +85,50 @@ fn the_default_policy_is_the_trained_c1000_cpo_network_with_the_il_action_ranges
     assert_eq!(f.header().provenance, q.header().provenance, "both exports of the same checkpoint");
 }
 
-/// The shipped default is a trained policy: on the first 20 fixed pairs of each test map it
-/// reaches the target far more often than the untrained example, which crashes everywhere.
+/// The evaluation the shipped default's claims rest on (weights/MANIFEST.md): `trainer eval`
+/// of `default-int8.postcard` on all 100 fixed pairs of maze and clutter.
+const DEFAULT_EVALUATION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/eval-int8.json");
+
+/// Bounds that episodes drawn from maps with outcome rates `rates` (one per map, `per_map`
+/// episodes each) stay within with 99.7% probability: mean -/+ 3 binomial standard
+/// deviations of the total, as a share of all episodes.
+fn three_sigma(rates: &[f64], per_map: usize) -> (f64, f64) {
+    let n = per_map as f64;
+    let mean: f64 = rates.iter().map(|p| n * p).sum();
+    let sd = rates.iter().map(|p| n * p * (1.0 - p)).sum::<f64>().sqrt();
+    let total = n * rates.len() as f64;
+    ((mean - 3.0 * sd) / total, (mean + 3.0 * sd) / total)
+}
+
+/// The shipped default is the policy its evaluation record says: on the first 20 fixed pairs
+/// of maze and clutter, its success and crash shares are those of the recorded evaluation on
+/// all 100, within the sampling noise of 20 of 100 pairs; the untrained example crashes.
 #[test]
-fn the_default_policy_navigates_the_test_maps() {
+fn the_default_policy_navigates_the_test_maps_as_its_evaluation_record_says() {
     use navsim::sim::env::EpisodeConfig;
     use trainer::eval::{evaluate_map, summarise};
-    for (name, minimum) in [("default-int8.postcard", 0.4), ("example-random-int8.postcard", 0.0)] {
+    const PAIRS: usize = 20;
+    let record: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(DEFAULT_EVALUATION).unwrap()).unwrap();
+    let rate = |map: &str, outcome: &str| record["maps"][map][outcome].as_f64().unwrap();
+    let maps = ["maze", "clutter"];
+    let success = three_sigma(&maps.map(|m| rate(m, "success")), PAIRS);
+    let crash = three_sigma(&maps.map(|m| rate(m, "crash")), PAIRS);
+    for name in ["default-int8.postcard", "example-random-int8.postcard"] {
         let file = read(name);
         let policy = policy_core::Policy::from_bytes(&file).unwrap();
         let mut episodes = Vec::new();
-        for map in ["maze", "clutter"] {
+        for map in maps {
             let world = navsim::maps::resolve_world(map).unwrap();
             let pairs = navsim::pairs::evaluation_set(map, &world).unwrap();
-            episodes.extend(evaluate_map(&policy, world, &pairs[..20], EpisodeConfig::evaluation(), None));
+            episodes.extend(evaluate_map(&policy, world, &pairs[..PAIRS], EpisodeConfig::evaluation(), None));
         }
         let r = summarise(&episodes);
         println!("{name}: success {:.2}, timeout {:.2}, crash {:.2}", r.success, r.timeout, r.crash);
-        if minimum > 0.0 {
-            assert!(r.success >= minimum, "{name}: {r:?}");
-            assert!(r.crash <= 0.2, "{name}: {r:?}");
+        if name.starts_with("default") {
+            println!("  recorded: success in {success:.3?}, crash in {crash:.3?} (3 sigma)");
+            assert!(r.success >= success.0 && r.success <= success.1, "{name}: {r:?}");
+            assert!(r.crash <= crash.1, "{name}: {r:?}");
         } else {
             assert!(r.success < 0.1, "the untrained example: {r:?}");
         }

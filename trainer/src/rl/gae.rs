@@ -36,25 +36,30 @@ pub fn gae(rewards: &[f64], values: &[f64], last_value: f64, gamma: f64, lambda:
 mod tests {
     use super::*;
 
+    /// The lambda-return of step t by its definition (Sutton and Barto, "Reinforcement
+    /// Learning", 2nd ed., eq. 12.3): a (1 - lambda) lambda^(n-1) weighted mix of the n-step
+    /// returns, for an episode that ends after its last step in an absorbing state of value 0
+    /// (so every return longer than the episode is the Monte Carlo return, and only the n-step
+    /// return that ends exactly at the end bootstraps from V(s'_T) = `last`).
+    fn lambda_return(r: &[f64], v: &[f64], last: f64, gamma: f64, lambda: f64, t: usize) -> f64 {
+        let horizon = r.len() - t;
+        let value_at = |k: usize| if k < r.len() { v[k] } else { last };
+        let reward_sum = |steps: usize| (0..steps).map(|k| gamma.powi(k as i32) * r[t + k]).sum::<f64>();
+        let n_step = |n: usize| reward_sum(n) + gamma.powi(n as i32) * value_at(t + n);
+        let mixed: f64 = (1..=horizon).map(|n| (1.0 - lambda) * lambda.powi(n as i32 - 1) * n_step(n)).sum();
+        mixed + lambda.powi(horizon as i32) * reward_sum(horizon)
+    }
+
     #[test]
-    fn gae_equals_the_explicit_double_sum() {
+    fn gae_is_the_lambda_return_minus_the_value_with_an_absorbing_end() {
         let r = [0.3, -0.1, 0.0, 10.0, 0.2];
         let v = [1.0, 2.0, -0.5, 0.7, 3.0];
-        let (last, gamma, lambda) = (4.0, 0.99, 0.96);
-        let a = gae(&r, &v, last, gamma, lambda);
-        let n = r.len();
-        for t in 0..n {
-            // Independent: sum over k of (gamma lambda)^k delta_{t+k}, written out.
-            let mut reference = 0.0;
-            for k in t..n {
-                let next = if k + 1 < n { v[k + 1] } else { last };
-                let mut delta = r[k] + gamma * next - v[k];
-                if k + 1 == n {
-                    delta -= lambda * gamma * last;
-                }
-                reference += (gamma * lambda).powi((k - t) as i32) * delta;
+        for (last, gamma, lambda) in [(4.0, 0.99, 0.96), (-2.0, 0.9, 0.5), (1.0, 0.99, 0.0)] {
+            let a = gae(&r, &v, last, gamma, lambda);
+            for t in 0..r.len() {
+                let reference = lambda_return(&r, &v, last, gamma, lambda, t) - v[t];
+                assert!((a[t] - reference).abs() < 1e-12, "t {t}, lambda {lambda}: {} vs {reference}", a[t]);
             }
-            assert!((a[t] - reference).abs() < 1e-12, "{t}");
         }
     }
 

@@ -337,7 +337,7 @@ pub fn run(
     let samples = synthetic::samples(count, seed);
     std::fs::create_dir_all(&setup.target_dir).map_err(|e| err(e.to_string()))?;
     let inputs = setup.target_dir.join("inputs.bin");
-    std::fs::write(&inputs, encode_inputs(&samples)).map_err(|e| err(e.to_string()))?;
+    navsim::files::write_atomically(&inputs, &encode_inputs(&samples)).map_err(|e| err(e.to_string()))?;
     let absolute = |p: &Path| std::fs::canonicalize(p).map_err(|e| err(format!("{}: {e}", p.display())));
     let int8_report = measure(setup, &absolute(int8)?, &inputs, &samples, "int8")?;
     let f32_report = measure(setup, &absolute(f32)?, &inputs, &samples, "f32")?;

@@ -6,8 +6,10 @@
 //! - [`sim`]: grids, the laser, the Kobuki's differential drive, episodes, rewards and domain
 //!   randomisation;
 //! - [`maps`]: map_server files, the built-in rooms, procedural families, rendering;
-//! - [`pairs`]: the fixed start/target pairs every model is evaluated on.
+//! - [`pairs`]: the fixed start/target pairs every model is evaluated on;
+//! - [`files`]: the atomic file writer every tool's output goes through.
 
+pub mod files;
 pub mod maps;
 pub mod pairs;
 pub mod rng;

@@ -13,7 +13,7 @@ use trainer::nn::{Activation, Mlp};
 use trainer::params::MlpParams;
 use trainer::rl::checkpoint::Checkpoint;
 use trainer::rl::config::RlConfig;
-use trainer::rl::run::{CHECKPOINT, METRICS, METRICS_HEADER, Progress, Run};
+use trainer::rl::run::{CHECKPOINT, METRICS, Progress, Run};
 
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{Activation as FileActivation, NumericKind, Provenance};
@@ -105,7 +105,10 @@ fn il_then_cpo_runs_and_a_resumed_run_equals_an_uninterrupted_one() {
     assert_eq!(rows, rows_without_timing(&killed));
     assert_eq!(rows, rows_without_timing(&stopped));
     assert_eq!(rows.len(), 4);
-    assert_eq!(rows[0], METRICS_HEADER.split(',').take(14).collect::<Vec<_>>().join(","));
+    // The columns the README documents, in order (the last two, timing, are cut off).
+    let documented = "iteration,episodes,steps,success_rate,crash_rate,episode_length,return,\
+        discounted_return,discounted_cost,kl,entropy,cpo_case,line_search_fraction,value_explained_variance";
+    assert_eq!(rows[0], documented);
     for row in &rows[1..] {
         let values: Vec<f64> = row.split(',').map(|v| v.parse().unwrap()).collect();
         assert!(values.iter().all(|v| v.is_finite()), "{row}");

@@ -165,7 +165,7 @@ impl Demonstrations {
 
     /// Writes the dataset atomically (a temporary file, then a rename).
     pub fn save(&self, path: &Path) -> Result<(), DatasetError> {
-        crate::files::write_atomically(path, &self.to_bytes())
+        navsim::files::write_atomically(path, &self.to_bytes())
             .map_err(|e| DatasetError::Io(path.display().to_string(), e))
     }
 

@@ -20,7 +20,6 @@ pub mod demos;
 pub mod eval;
 pub mod expert;
 pub mod export;
-pub mod files;
 pub mod il;
 pub mod import;
 

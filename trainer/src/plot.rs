@@ -186,13 +186,14 @@ where
         draw(&root)?;
         root.present()?;
     }
-    let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     let mut writer = encoder.write_header()?;
     writer.write_image_data(&pixels)?;
-    Ok(writer.finish()?)
+    writer.finish()?;
+    navsim::files::write_atomically(out, &bytes).map_err(|e| format!("{}: {e}", out.display()).into())
 }
 
 /// Training curves (Fig. 4): per run, the rolling means over `window` iterations of the

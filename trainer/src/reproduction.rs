@@ -171,11 +171,11 @@ pub fn collect(runs: &Path, out: &Path) -> Result<Reproduction, Box<dyn Error>> 
         }
     }
     let report = Reproduction { models };
-    crate::files::write_atomically(
+    navsim::files::write_atomically(
         &out.join("reproduction.json"),
         serde_json::to_string_pretty(&report)?.as_bytes(),
     )?;
-    crate::files::write_atomically(&out.join("reproduction-table.md"), table(&report).as_bytes())?;
+    navsim::files::write_atomically(&out.join("reproduction-table.md"), table(&report).as_bytes())?;
     if !curves_of.is_empty() {
         let runs: Vec<(String, Vec<MetricsRow>)> =
             curves_of.into_iter().map(|(_, name, rows)| (name, rows)).collect();

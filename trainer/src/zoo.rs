@@ -9,7 +9,6 @@
 
 use crate::demos::DEMO_RECIPES;
 use crate::demos::{Demonstrations, record};
-use crate::files::write_atomically;
 use crate::il::{BcConfig, clone_to_weights};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
@@ -17,6 +16,7 @@ use crate::rl::export::export_checkpoint;
 use crate::rl::run::Progress;
 use crate::rl::run::{CHECKPOINT, Run};
 use crate::rl::settings::{Setting, apply};
+use navsim::files::write_atomically;
 use navsim::sim::domain::Domain;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::NumericKind;

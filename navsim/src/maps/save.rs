@@ -48,7 +48,7 @@ pub fn map_files(map: &Map, stem: &str) -> MapFiles {
 /// Writes `<dir>/<stem>.yaml` and `<dir>/<stem>.pgm`; returns the YAML file's path.
 pub fn write_map(map: &Map, dir: &Path, stem: &str) -> Result<PathBuf, MapError> {
     let files = map_files(map, stem);
-    let write = |path: PathBuf, bytes: &[u8]| match std::fs::write(&path, bytes) {
+    let write = |path: PathBuf, bytes: &[u8]| match crate::files::write_atomically(&path, bytes) {
         Ok(()) => Ok(path),
         Err(source) => Err(MapError::Io { path, source }),
     };

@@ -134,7 +134,8 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     report.overall = summarise(&all);
     if let Some(path) = &args.trajectories {
         let traces: Vec<_> = all.iter().map(|e| e.trace.clone()).collect();
-        std::fs::write(path, to_json_lines(&traces))?;
+        navsim::files::write_atomically(path, to_json_lines(&traces).as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&report)?);

@@ -1,11 +1,11 @@
 //! `trainer export`: write a weights file.
 
 use crate::export::{ExportSpec, SEED_RL_ACTIONS, current_commit, export};
-use crate::files::write_atomically;
 use crate::params::MlpParams;
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
 use clap::ValueEnum;
+use navsim::files::write_atomically;
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
 use std::path::PathBuf;

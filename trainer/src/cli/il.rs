@@ -1,8 +1,8 @@
 //! `trainer il`: behaviour cloning on a demonstrations file, exported as an f32 weights file.
 
 use crate::demos::Demonstrations;
-use crate::files::write_atomically;
 use crate::il::{BcConfig, clone_to_weights};
+use navsim::files::write_atomically;
 use std::path::PathBuf;
 
 /// `trainer il`.

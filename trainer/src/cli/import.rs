@@ -1,8 +1,8 @@
 //! `trainer import`.
 
 use crate::export::current_commit;
-use crate::files::write_atomically;
 use crate::import::{Source, actor_weights, il_graph_weights};
+use navsim::files::write_atomically;
 use std::path::{Path, PathBuf};
 
 /// `trainer import`.

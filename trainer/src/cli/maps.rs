@@ -78,7 +78,8 @@ pub fn run(command: &MapsCommand) -> Result<(), Box<dyn std::error::Error>> {
                 return Err("--scale must be at least 1".into());
             }
             let image = render::render(&map.grid, &traces, scale);
-            std::fs::write(&args.out, image.to_png()?).map_err(|e| format!("{}: {e}", args.out.display()))?;
+            navsim::files::write_atomically(&args.out, &image.to_png()?)
+                .map_err(|e| format!("{}: {e}", args.out.display()))?;
             eprintln!(
                 "wrote {} ({}x{} px, {} episodes)",
                 args.out.display(),

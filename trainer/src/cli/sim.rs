@@ -189,7 +189,8 @@ pub fn pairs(args: &PairsArgs) -> Result<(), Box<dyn std::error::Error>> {
         PairRule::Uniform => generate(&world, args.count, args.seed)?,
         PairRule::Building => building_pairs(&world, args.count, args.seed)?,
     };
-    std::fs::write(&args.out, to_json_lines(&pairs))?;
+    navsim::files::write_atomically(&args.out, to_json_lines(&pairs).as_bytes())
+        .map_err(|e| format!("{}: {e}", args.out.display()))?;
     eprintln!("wrote {} pairs on {} to {}", pairs.len(), world.name(), args.out.display());
     Ok(())
 }

@@ -48,7 +48,7 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let write = |name: &str, bytes: &[u8]| {
         let path = args.out.join(name);
-        std::fs::write(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+        navsim::files::write_atomically(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))
     };
     write("study.json", serde_json::to_string_pretty(&result)?.as_bytes())?;
     let mut md = format!("# Failures of `{}`\n\n", args.policy.display());

@@ -198,7 +198,7 @@ impl Checkpoint {
 
     /// Writes atomically: to `path.tmp`, flushed to disk, then renamed over `path`.
     pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
-        crate::files::write_atomically(path, &self.to_bytes()?)
+        navsim::files::write_atomically(path, &self.to_bytes()?)
             .map_err(|error| CheckpointError::Io { path: path.into(), error })
     }
 

@@ -11,15 +11,12 @@ use super::config::RlConfig;
 use super::learner::{IterationStats, Learner, fresh_value};
 use super::setup::{initial_policy, training_worlds};
 use crate::nn::Activation;
-use std::io::{IsTerminal, Write};
+use navsim::files::write_atomically;
+use serde::Serialize;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// Columns of `metrics.csv`.
-pub const METRICS_HEADER: &str = "iteration,episodes,steps,success_rate,crash_rate,episode_length,return,\
-discounted_return,discounted_cost,kl,entropy,cpo_case,line_search_fraction,value_explained_variance,\
-wall_time_s,steps_per_s";
 
 /// File names inside a run folder.
 pub const CHECKPOINT: &str = "checkpoint.bin";
@@ -61,8 +58,9 @@ impl Run {
         let (policy, init) = initial_policy(&config, init)?;
         let value = fresh_value(&config);
         let worlds = training_worlds(&config)?;
-        std::fs::write(dir.join("config.json"), serde_json::to_string_pretty(&config)?)?;
-        std::fs::write(dir.join(METRICS), format!("{METRICS_HEADER}\n"))?;
+        write_atomically(&dir.join("config.json"), serde_json::to_string_pretty(&config)?.as_bytes())?;
+        // Empty until the first row, which brings the header (MetricsRow's field names).
+        write_atomically(&dir.join(METRICS), b"")?;
         let learner = Learner::new(config, policy, value, worlds);
         Ok(Run { dir: dir.into(), learner, iteration: 0, elapsed: 0.0, init })
     }
@@ -75,7 +73,7 @@ impl Run {
             Learner::new(c.config.clone(), c.gaussian_policy()?, c.value.to_mlp(Activation::Linear)?, worlds);
         // Drop the rows of iterations after the checkpoint: they are recomputed.
         let metrics = dir.join(METRICS);
-        let text = std::fs::read_to_string(&metrics).unwrap_or_else(|_| format!("{METRICS_HEADER}\n"));
+        let text = std::fs::read_to_string(&metrics).map_err(|e| format!("{}: {e}", metrics.display()))?;
         let kept: Vec<&str> = text
             .lines()
             .enumerate()
@@ -89,7 +87,8 @@ impl Run {
             })
             .map(|(_, l)| l)
             .collect();
-        std::fs::write(&metrics, kept.join("\n") + "\n")?;
+        let kept = if kept.is_empty() { String::new() } else { kept.join("\n") + "\n" };
+        write_atomically(&metrics, kept.as_bytes())?;
         Ok(Run { dir: dir.into(), learner, iteration: c.iteration, elapsed: c.elapsed_seconds, init: c.init })
     }
 
@@ -125,14 +124,21 @@ impl Run {
             .progress_chars("=> "),
         );
         bar.set_position(self.iteration as u64);
-        let mut csv = std::fs::OpenOptions::new().append(true).open(self.dir.join(METRICS))?;
+        let metrics = std::fs::OpenOptions::new().append(true).open(self.dir.join(METRICS))?;
+        let mut csv =
+            csv::WriterBuilder::new().has_headers(metrics.metadata()?.len() == 0).from_writer(metrics);
         while self.iteration < total {
             let clock = Instant::now();
             let stats = self.learner.iterate(self.iteration)?;
             let seconds = clock.elapsed().as_secs_f64();
             self.elapsed += seconds;
             self.iteration += 1;
-            writeln!(csv, "{}", row(self.iteration, &stats, self.elapsed, stats.steps as f64 / seconds))?;
+            csv.serialize(MetricsRow::new(
+                self.iteration,
+                &stats,
+                self.elapsed,
+                stats.steps as f64 / seconds,
+            ))?;
             csv.flush()?;
             let summary = format!(
                 "success {:.2} crash {:.2} J_C {:.2} case {} kl {:.4} {:.1} s/it",
@@ -164,24 +170,64 @@ impl Run {
     }
 }
 
-/// One CSV row, in [`METRICS_HEADER`]'s order.
-pub fn row(iteration: usize, s: &IterationStats, wall: f64, steps_per_s: f64) -> String {
-    format!(
-        "{iteration},{},{},{:.4},{:.4},{:.2},{:.4},{:.4},{:.4},{:.6},{:.4},{},{:.4},{:.4},{:.2},{:.0}",
-        s.episodes,
-        s.steps,
-        s.success_rate,
-        s.crash_rate,
-        s.episode_length,
-        s.mean_return,
-        s.discounted_return,
-        s.discounted_cost,
-        s.kl,
-        s.entropy,
-        s.case as u8,
-        s.line_search_fraction,
-        s.value_explained_variance,
-        wall,
-        steps_per_s
-    )
+/// One row of `metrics.csv`; the header is these field names.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MetricsRow {
+    /// Iterations done.
+    pub iteration: usize,
+    /// Episodes finished in the iteration.
+    pub episodes: usize,
+    /// Environment steps taken.
+    pub steps: usize,
+    /// Share of the episodes that reached the target.
+    pub success_rate: f64,
+    /// Share of the episodes with a stall.
+    pub crash_rate: f64,
+    /// Mean episode length, steps.
+    pub episode_length: f64,
+    /// Mean undiscounted return.
+    #[serde(rename = "return")]
+    pub mean_return: f64,
+    /// Mean discounted return.
+    pub discounted_return: f64,
+    /// Mean discounted cost J_C, CPO's constrained quantity.
+    pub discounted_cost: f64,
+    /// Mean KL of the accepted step.
+    pub kl: f64,
+    /// Policy entropy.
+    pub entropy: f64,
+    /// CPO's case (0-4, `cpo::Case`).
+    pub cpo_case: u8,
+    /// Fraction of the full step the line search kept.
+    pub line_search_fraction: f64,
+    /// Value network's explained variance after its fit.
+    pub value_explained_variance: f64,
+    /// Wall time of the run so far, seconds.
+    pub wall_time_s: f64,
+    /// Environment steps per second in this iteration.
+    pub steps_per_s: f64,
+}
+
+impl MetricsRow {
+    /// The row of iteration `iteration`.
+    pub fn new(iteration: usize, s: &IterationStats, wall_time_s: f64, steps_per_s: f64) -> Self {
+        MetricsRow {
+            iteration,
+            episodes: s.episodes,
+            steps: s.steps,
+            success_rate: s.success_rate,
+            crash_rate: s.crash_rate,
+            episode_length: s.episode_length,
+            mean_return: s.mean_return,
+            discounted_return: s.discounted_return,
+            discounted_cost: s.discounted_cost,
+            kl: s.kl,
+            entropy: s.entropy,
+            cpo_case: s.case as u8,
+            line_search_fraction: s.line_search_fraction,
+            value_explained_variance: s.value_explained_variance,
+            wall_time_s,
+            steps_per_s,
+        }
+    }
 }

@@ -167,7 +167,7 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
     };
     let write = |name: &str, bytes: &[u8]| {
         let path = dir.join(name);
-        crate::files::write_atomically(&path, bytes).map_err(|source| SweepError::Io { path, source })
+        navsim::files::write_atomically(&path, bytes).map_err(|source| SweepError::Io { path, source })
     };
     write("results.json", serde_json::to_string_pretty(&results)?.as_bytes())?;
     write("results.md", table(&results).as_bytes())?;

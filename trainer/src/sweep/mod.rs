@@ -195,7 +195,7 @@ impl Manifest {
     pub fn save(&self, dir: &Path) -> Result<(), SweepError> {
         let path = dir.join(MANIFEST);
         let text = serde_json::to_string_pretty(self).map_err(|e| SweepError::Plan(e.to_string()))?;
-        crate::files::write_atomically(&path, text.as_bytes()).map_err(io(&path))
+        navsim::files::write_atomically(&path, text.as_bytes()).map_err(io(&path))
     }
 
     /// The task of `index`.
@@ -219,7 +219,7 @@ pub fn read_state(task_dir: &Path) -> Option<TaskState> {
 pub fn write_state(task_dir: &Path, state: &TaskState) -> Result<(), SweepError> {
     let path = task_dir.join(STATE);
     let text = serde_json::to_string(state).map_err(|e| SweepError::Plan(e.to_string()))?;
-    crate::files::write_atomically(&path, text.as_bytes()).map_err(io(&path))
+    navsim::files::write_atomically(&path, text.as_bytes()).map_err(io(&path))
 }
 
 #[cfg(test)]

@@ -164,7 +164,7 @@ pub fn plan(dir: &Path, request: &PlanRequest) -> Result<Manifest, SweepError> {
     manifest.save(&dir)?;
     let script = sbatch_script(&dir, manifest.tasks.len(), &request.resources, &request.trainer);
     let path = dir.join("sweep.sbatch");
-    crate::files::write_atomically(&path, script.as_bytes()).map_err(io(&path))?;
+    navsim::files::write_atomically(&path, script.as_bytes()).map_err(io(&path))?;
     Ok(manifest)
 }
 

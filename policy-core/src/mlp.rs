@@ -91,6 +91,8 @@ impl core::fmt::Display for InferError {
     }
 }
 
+impl core::error::Error for InferError {}
+
 /// Checks the input against the model and the workspace.
 pub(crate) fn check_input<const WIDTH: usize>(model: &Model<'_>, input: &[f32]) -> Result<(), InferError> {
     if model.max_width() > WIDTH {

@@ -207,6 +207,8 @@ impl core::fmt::Display for ObsConfigError {
     }
 }
 
+impl core::error::Error for ObsConfigError {}
+
 impl core::fmt::Display for ObsError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
@@ -221,6 +223,8 @@ impl core::fmt::Display for ObsError {
         }
     }
 }
+
+impl core::error::Error for ObsError {}
 
 /// A raw range after the bad-reading rules (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -45,6 +45,15 @@ impl core::fmt::Display for StepError {
     }
 }
 
+impl core::error::Error for StepError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            StepError::Observation(e) => Some(e),
+            StepError::Inference(e) => Some(e),
+        }
+    }
+}
+
 /// A navigation policy u = pi(y, g) ready to run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Policy<'a> {

@@ -50,3 +50,31 @@ fn the_runtime_builds_no_driver_and_the_drivers_no_runtime() {
     assert_free_of("scip2", &["policy-core", "kobuki-protocol", "embedded-can", "libm"]);
     assert_free_of("navsim", &["nalgebra", "rayon", "plotters", "controller", "embedded-can"]);
 }
+
+/// Every public error type of the `no_std` crates is a `core::error::Error` with a sentence
+/// for Display (what a user sees), not a Debug dump.
+#[test]
+fn the_device_crates_errors_are_errors_with_sentences() {
+    fn sentence<E: core::error::Error>(e: E) -> String {
+        let text = e.to_string();
+        assert!(!text.is_empty() && !text.contains('{') && !text.ends_with('.'), "{text:?} ({e:?})");
+        text
+    }
+    use controller::can::CanError;
+    use policy_core::mlp::InferError;
+    use policy_core::quant::QuantError;
+    let texts = [
+        sentence(InferError::NonFiniteInput),
+        sentence(policy_core::StepError::Inference(InferError::NonFiniteOutput)),
+        sentence(QuantError::Multiplier { channel: 3 }),
+        sentence(policy_core::weights::EncodeError::TooLarge),
+        sentence(policy_core::Model::from_bytes(&[]).unwrap_err()),
+        sentence(policy_core::ObsError::ScanLength { expected: 1080, found: 3 }),
+        sentence(CanError::UnknownId(0x7FF)),
+        sentence(controller::can::tunnel::TunnelError::<CanError>::Bus(CanError::RemoteFrame)),
+        sentence(kobuki_protocol::frame::FrameError::Truncated { needed: 4, available: 3 }),
+        sentence(scip2::CommandError::EndOutOfRange { end: 2000, max: 1080 }),
+        sentence(scip2::DecodeError::UnexpectedLine),
+    ];
+    assert!(texts.iter().all(|t| t.len() > 8), "{texts:?}");
+}

@@ -156,6 +156,8 @@ impl core::fmt::Display for CanError {
     }
 }
 
+impl core::error::Error for CanError {}
+
 fn le16(b: &[u8], at: usize) -> [u8; 2] {
     let mut out = [0u8; 2];
     if let Some(s) = b.get(at..at + 2) {

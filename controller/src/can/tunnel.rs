@@ -83,6 +83,24 @@ impl TunnelReceiver {
     }
 }
 
+impl<E: core::fmt::Display> core::fmt::Display for TunnelError<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TunnelError::Can(e) => write!(f, "tunnel frame: {e}"),
+            TunnelError::Bus(e) => write!(f, "the bus refused a tunnel frame: {e}"),
+        }
+    }
+}
+
+impl<E: core::error::Error + 'static> core::error::Error for TunnelError<E> {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            TunnelError::Can(e) => Some(e),
+            TunnelError::Bus(e) => Some(e),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     extern crate std;

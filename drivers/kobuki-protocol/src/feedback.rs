@@ -525,6 +525,8 @@ impl fmt::Display for FeedbackError {
     }
 }
 
+impl core::error::Error for FeedbackError {}
+
 /// Borrows `data` as a fixed-size array, or reports the length error for `id`.
 fn exact<const N: usize>(id: u8, data: &[u8]) -> Result<&[u8; N], FeedbackError> {
     data.try_into().map_err(|_| FeedbackError::BadLength { id, len: data.len() as u8, expected: N as u16 })

@@ -84,6 +84,8 @@ impl fmt::Display for EncodeError {
     }
 }
 
+impl core::error::Error for EncodeError {}
+
 /// Writes one packet into a caller's buffer, sub-payload by sub-payload; no allocation.
 ///
 /// The header is written by [`new`](Self::new), each [`sub_payload`](Self::sub_payload) call
@@ -211,6 +213,8 @@ impl fmt::Display for FrameError {
     }
 }
 
+impl core::error::Error for FrameError {}
+
 /// A frame with a valid header, length and checksum: `AA 55 LENGTH payload checksum`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Packet<'a> {
@@ -319,6 +323,8 @@ impl fmt::Display for SubPayloadError {
         }
     }
 }
+
+impl core::error::Error for SubPayloadError {}
 
 /// Iterator over the sub-payloads of a payload, driven by the LEN bytes (§1.3 step 6).
 ///

@@ -351,6 +351,8 @@ impl fmt::Display for CommandError {
     }
 }
 
+impl core::error::Error for CommandError {}
+
 #[cfg(test)]
 mod tests {
     use super::*;

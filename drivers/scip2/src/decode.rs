@@ -244,6 +244,8 @@ impl fmt::Display for DecodeError {
     }
 }
 
+impl core::error::Error for DecodeError {}
+
 /// Where in a reply the decoder is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum State {

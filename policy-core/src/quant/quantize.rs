@@ -127,3 +127,18 @@ pub fn quantize_layer(
     }
     Ok(())
 }
+
+impl core::fmt::Display for QuantError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            QuantError::Shape => write!(f, "the arrays do not have the sizes the layer needs"),
+            QuantError::NonFinite => write!(f, "a weight or bias is NaN or infinite"),
+            QuantError::Scale => write!(f, "a scale is not positive and finite"),
+            QuantError::Multiplier { channel } => {
+                write!(f, "the requantisation multiplier of channel {channel} is not representable (>= 2^30)")
+            }
+        }
+    }
+}
+
+impl core::error::Error for QuantError {}

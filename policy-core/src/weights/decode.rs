@@ -348,6 +348,8 @@ impl core::fmt::Display for HeaderError {
     }
 }
 
+impl core::error::Error for HeaderError {}
+
 impl core::fmt::Display for DecodeError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
@@ -375,3 +377,5 @@ impl core::fmt::Display for DecodeError {
         }
     }
 }
+
+impl core::error::Error for DecodeError {}

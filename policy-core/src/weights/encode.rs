@@ -90,3 +90,28 @@ pub fn encode(header: &Header<'_>, layers: &[LayerRecord<'_>], out: &mut [u8]) -
     Model::from_bytes(file).map_err(EncodeError::Invalid)?;
     Ok(needed)
 }
+
+impl core::fmt::Display for EncodeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            EncodeError::BufferTooSmall { needed, available } => {
+                write!(f, "the weights file needs {needed} bytes, the buffer holds {available}")
+            }
+            EncodeError::LayerCount { expected, found } => {
+                write!(f, "the header describes {expected} layers, {found} were given")
+            }
+            EncodeError::TooLarge => write!(f, "the weights file body is larger than 4 GiB"),
+            EncodeError::Serialize(e) => write!(f, "a part could not be serialised: {e}"),
+            EncodeError::Invalid(e) => write!(f, "the written file does not decode: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for EncodeError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            EncodeError::Invalid(e) => Some(e),
+            _ => None,
+        }
+    }
+}

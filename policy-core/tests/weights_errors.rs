@@ -7,8 +7,8 @@ use policy_core::crc32::crc32;
 use policy_core::obs::ObsConfig;
 use policy_core::quant::Requant;
 use policy_core::weights::{
-    ActionRange, Activation, DecodeError, EncodeError, Header, HeaderError, LayerField, LayerRecord, Model,
-    NumericKind, Part, Provenance, encode, encoded_len,
+    ActionRange, Activation, DecodeError, EncodeError, Header, HeaderError, LayerField, LayerRecord,
+    Malformation, Model, NumericKind, Part, Provenance, encode, encoded_len,
 };
 
 const PROVENANCE: Provenance<'static> =
@@ -183,7 +183,9 @@ fn malformed_postcard_with_a_valid_crc() {
     let start = body_offset(&file);
     file[start] = 9; // numeric kind: no such enum variant
     fix_crc(&mut file);
-    assert!(matches!(Model::from_bytes(&file), Err(DecodeError::Malformed { part: Part::Header, .. })));
+    let error = Model::from_bytes(&file).unwrap_err();
+    assert_eq!(error, DecodeError::Malformed { part: Part::Header, error: Malformation::InvalidValue });
+    assert!(error.to_string().contains("a value its type does not allow"), "{error}");
 }
 
 fn encode_error(h: &Header<'_>, records: &[LayerRecord<'_>]) -> DecodeError {

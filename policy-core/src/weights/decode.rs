@@ -1,6 +1,6 @@
 //! Zero-copy decoding and validation of a weights file.
 
-use super::{ACTIONS, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, NumericKind};
+use super::{ACTIONS, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, Malformation, NumericKind};
 use crate::crc32::crc32;
 use crate::obs::ObsConfigError;
 use crate::quant::Requant;
@@ -110,8 +110,8 @@ pub enum DecodeError {
     Malformed {
         /// Where.
         part: Part,
-        /// postcard's reason.
-        error: postcard::Error,
+        /// What is wrong with it.
+        error: Malformation,
     },
     /// Bytes follow the last layer inside the body, or follow the CRC.
     TrailingBytes {
@@ -160,7 +160,7 @@ fn framing_error(part: Part, error: postcard::Error, file_len: usize) -> DecodeE
     if error == postcard::Error::DeserializeUnexpectedEnd {
         DecodeError::Truncated { needed: file_len.saturating_add(1), available: file_len }
     } else {
-        DecodeError::Malformed { part, error }
+        DecodeError::Malformed { part, error: Malformation::of(error) }
     }
 }
 
@@ -204,13 +204,14 @@ impl<'a> Model<'a> {
     /// Parses and validates the postcard body (header and layers).
     fn from_body(body: &'a [u8]) -> Result<Self, DecodeError> {
         let (header, mut rest) = postcard::take_from_bytes::<Header<'a>>(body)
-            .map_err(|error| DecodeError::Malformed { part: Part::Header, error })?;
+            .map_err(|error| DecodeError::Malformed { part: Part::Header, error: Malformation::of(error) })?;
         validate_header(&header)?;
         let mut layers = [LayerRecord::EMPTY; MAX_LAYERS];
         let widths = header.layer_sizes.windows(2);
         for (index, (slot, pair)) in layers.iter_mut().zip(widths).enumerate() {
-            let (record, after) = postcard::take_from_bytes::<LayerRecord<'a>>(rest)
-                .map_err(|error| DecodeError::Malformed { part: Part::Layer(index), error })?;
+            let (record, after) = postcard::take_from_bytes::<LayerRecord<'a>>(rest).map_err(|error| {
+                DecodeError::Malformed { part: Part::Layer(index), error: Malformation::of(error) }
+            })?;
             if let [inputs, outputs] = *pair {
                 validate_layer(&record, index, usize::from(inputs), usize::from(outputs), header.numeric)?;
             }

@@ -1,6 +1,6 @@
 //! Writing a weights file into a caller's buffer (no allocation).
 
-use super::{DecodeError, FORMAT_VERSION, Header, LayerRecord, MAGIC, Model};
+use super::{DecodeError, FORMAT_VERSION, Header, LayerRecord, MAGIC, Malformation, Model};
 use crate::crc32::crc32;
 use postcard::ser_flavors::Size;
 
@@ -24,18 +24,21 @@ pub enum EncodeError {
     },
     /// The body is larger than 4 GiB.
     TooLarge,
-    /// postcard could not serialise a part.
-    Serialize(postcard::Error),
+    /// A part could not be serialised.
+    Serialize(Malformation),
     /// The written file does not decode: the header and layers are inconsistent. The decoder's
     /// verdict is kept, so a trainer can never ship a file the robot rejects.
     Invalid(DecodeError),
 }
 
+fn serialize_error(error: postcard::Error) -> EncodeError {
+    EncodeError::Serialize(Malformation::of(error))
+}
+
 fn body_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<usize, EncodeError> {
-    let mut total =
-        postcard::serialize_with_flavor(header, Size::default()).map_err(EncodeError::Serialize)?;
+    let mut total = postcard::serialize_with_flavor(header, Size::default()).map_err(serialize_error)?;
     for layer in layers {
-        total += postcard::serialize_with_flavor(layer, Size::default()).map_err(EncodeError::Serialize)?;
+        total += postcard::serialize_with_flavor(layer, Size::default()).map_err(serialize_error)?;
     }
     Ok(total)
 }
@@ -45,17 +48,16 @@ pub fn encoded_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<us
     let body = body_len(header, layers)?;
     let body32 = u32::try_from(body).map_err(|_| EncodeError::TooLarge)?;
     let version =
-        postcard::serialize_with_flavor(&FORMAT_VERSION, Size::default()).map_err(EncodeError::Serialize)?;
-    let length = postcard::serialize_with_flavor(&body32, Size::default()).map_err(EncodeError::Serialize)?;
+        postcard::serialize_with_flavor(&FORMAT_VERSION, Size::default()).map_err(serialize_error)?;
+    let length = postcard::serialize_with_flavor(&body32, Size::default()).map_err(serialize_error)?;
     Ok(MAGIC.len() + version + length + body + 4)
 }
 
 /// Serialises `value` at the front of `out`, returning the rest of `out`.
 fn put<'o, T: serde::Serialize + ?Sized>(value: &T, out: &'o mut [u8]) -> Result<&'o mut [u8], EncodeError> {
-    let written = postcard::to_slice(value, out).map_err(EncodeError::Serialize)?.len();
-    let (_, rest) = out
-        .split_at_mut_checked(written)
-        .ok_or(EncodeError::Serialize(postcard::Error::SerializeBufferFull))?;
+    let written = postcard::to_slice(value, out).map_err(serialize_error)?.len();
+    let (_, rest) =
+        out.split_at_mut_checked(written).ok_or(EncodeError::Serialize(Malformation::BufferFull))?;
     Ok(rest)
 }
 

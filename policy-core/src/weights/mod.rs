@@ -15,9 +15,11 @@
 
 mod decode;
 mod encode;
+mod malformation;
 
 pub use decode::{DecodeError, HeaderError, LayerField, Model, Part};
 pub use encode::{EncodeError, encode, encoded_len};
+pub use malformation::Malformation;
 
 use crate::obs::ObsConfig;
 use serde::{Deserialize, Serialize};

@@ -119,8 +119,8 @@ pub enum CheckpointError {
         /// CRC of the body.
         computed: u32,
     },
-    /// The body does not decode.
-    Decode(postcard::Error),
+    /// The body does not encode or decode: postcard's reason.
+    Decode(String),
     /// A network's parameter count does not match its sizes.
     Shape {
         /// Sizes stored.
@@ -156,7 +156,7 @@ impl std::error::Error for CheckpointError {}
 impl Checkpoint {
     /// The encoded file.
     pub fn to_bytes(&self) -> Result<Vec<u8>, CheckpointError> {
-        let body = postcard::to_allocvec(self).map_err(CheckpointError::Decode)?;
+        let body = postcard::to_allocvec(self).map_err(|e| CheckpointError::Decode(e.to_string()))?;
         let mut out = Vec::with_capacity(body.len() + 12);
         out.extend_from_slice(MAGIC);
         out.push(b'0' + VERSION);
@@ -181,9 +181,11 @@ impl Checkpoint {
         }
         let body = &bytes[12..];
         let checkpoint: Checkpoint = if version == 1 {
-            postcard::from_bytes::<v1::Checkpoint>(body).map_err(CheckpointError::Decode)?.into()
+            postcard::from_bytes::<v1::Checkpoint>(body)
+                .map_err(|e| CheckpointError::Decode(e.to_string()))?
+                .into()
         } else {
-            postcard::from_bytes(body).map_err(CheckpointError::Decode)?
+            postcard::from_bytes(body).map_err(|e| CheckpointError::Decode(e.to_string()))?
         };
         checkpoint.policy.to_mlp(Activation::Tanh)?;
         checkpoint.value.to_mlp(Activation::Linear)?;

@@ -39,6 +39,24 @@ pub enum CompareError {
     Step(usize, policy_core::StepError),
 }
 
+impl std::fmt::Display for CompareError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CompareError::Incompatible(why) => write!(f, "the files cannot be compared: {why}"),
+            CompareError::Step(sample, e) => write!(f, "sample {sample}: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for CompareError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            CompareError::Step(_, e) => Some(e),
+            CompareError::Incompatible(_) => None,
+        }
+    }
+}
+
 /// Runs both policies on every sample (the reference builds the observation, both act on it).
 pub fn compare(
     reference: &Policy<'_>,

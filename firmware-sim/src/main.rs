@@ -196,7 +196,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let (rf, cf) = (WeightsFile::read(&reference)?, WeightsFile::read(&candidate)?);
             let samples = synthetic::samples(observations, seed);
             let result = compare::compare(&rf.policy()?, &cf.policy()?, &samples)
-                .map_err(|e| format!("comparison failed: {e:?}"))?;
+                .map_err(|e| format!("comparison failed: {e}"))?;
             if json {
                 println!("{}", serde_json::to_string(&result)?);
             } else {

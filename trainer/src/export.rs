@@ -96,7 +96,7 @@ impl fmt::Display for ExportError {
             ExportError::NeedsCalibration { layer } => {
                 write!(f, "int8 export of ReLU layer {layer} needs calibration observations that activate it")
             }
-            ExportError::Encode(e) => write!(f, "the weights file would be invalid: {e:?}"),
+            ExportError::Encode(e) => write!(f, "the weights file would be invalid: {e}"),
         }
     }
 }

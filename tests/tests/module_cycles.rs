@@ -1,0 +1,163 @@
+//! No two modules of a crate import each other (README, "Architecture"): read from the `use`
+//! lines and `crate::`/`super::` paths of every source file, comments left out.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Every `.rs` file below `dir`.
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The module path of a source file: `maps::generate` for `src/maps/generate.rs`, `maps` for
+/// `src/maps/mod.rs`, the empty path for `src/lib.rs`.
+fn module_of(src: &Path, file: &Path) -> Vec<String> {
+    let mut parts: Vec<String> = file
+        .strip_prefix(src)
+        .unwrap()
+        .with_extension("")
+        .iter()
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect();
+    if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+        parts.pop();
+    }
+    parts
+}
+
+/// The paths a file names, `crate::a::b` and `super::c` with `{...}` groups expanded, as
+/// (root, segments).
+fn named_paths(text: &str) -> Vec<(String, Vec<String>)> {
+    let code: String =
+        text.lines().filter(|l| !l.trim_start().starts_with("//")).map(|l| format!("{l}\n")).collect();
+    let mut out = Vec::new();
+    let bytes: Vec<char> = code.chars().collect();
+    let mut i = 0;
+    while i < bytes.len() {
+        let rest: String = bytes[i..bytes.len().min(i + 8)].iter().collect();
+        let boundary =
+            i == 0 || !(bytes[i - 1].is_alphanumeric() || bytes[i - 1] == '_' || bytes[i - 1] == ':');
+        let root = ["crate::", "super::"].into_iter().find(|r| rest.starts_with(r));
+        let (Some(root), true) = (root, boundary) else {
+            i += 1;
+            continue;
+        };
+        // Read `root::seg::seg...` and, at a `{`, each item of the group.
+        let mut j = i + root.len();
+        let mut segments = vec![root.trim_end_matches("::").to_string()];
+        loop {
+            let start = j;
+            while j < bytes.len() && (bytes[j].is_alphanumeric() || bytes[j] == '_') {
+                j += 1;
+            }
+            if j > start {
+                segments.push(bytes[start..j].iter().collect());
+            }
+            if j + 1 < bytes.len() && bytes[j] == ':' && bytes[j + 1] == ':' {
+                j += 2;
+                if j < bytes.len() && bytes[j] == '{' {
+                    let end = (j..bytes.len()).find(|&k| bytes[k] == '}').unwrap_or(bytes.len());
+                    let group: String = bytes[j + 1..end].iter().collect();
+                    for item in group.split(',') {
+                        let first = item.trim().split("::").next().unwrap_or("").trim();
+                        let first = first.split_whitespace().next().unwrap_or("");
+                        if !first.is_empty() && first != "self" {
+                            let mut s = segments.clone();
+                            s.push(first.to_string());
+                            out.push((root.to_string(), s));
+                        }
+                    }
+                    j = end;
+                    break;
+                }
+                continue;
+            }
+            break;
+        }
+        out.push((root.to_string(), segments));
+        i = j.max(i + 1);
+    }
+    out
+}
+
+/// The module of `modules` that `segments` (starting with `crate` or `super`) names from
+/// `current`: the longest known prefix.
+fn resolve(modules: &BTreeSet<Vec<String>>, current: &[String], segments: &[String]) -> Option<Vec<String>> {
+    let mut base: Vec<String> = Vec::new();
+    let mut rest = segments;
+    if rest.first().map(String::as_str) == Some("crate") {
+        rest = &rest[1..];
+    } else {
+        // `super` of module a::b is a, whether a::b is `a/b.rs` or `a/b/mod.rs`.
+        base = current.to_vec();
+        while rest.first().map(String::as_str) == Some("super") {
+            base.pop();
+            rest = &rest[1..];
+        }
+    }
+    (1..=rest.len()).rev().map(|k| [base.clone(), rest[..k].to_vec()].concat()).find(|m| modules.contains(m))
+}
+
+fn cycles_of(src: &Path) -> Vec<String> {
+    let mut files = Vec::new();
+    sources(src, &mut files);
+    let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(src, f)).collect();
+    let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
+    for file in &files {
+        let current = module_of(src, file);
+        let text = std::fs::read_to_string(file).unwrap();
+        for (_, segments) in named_paths(&text) {
+            let Some(target) = resolve(&modules, &current, &segments) else { continue };
+            // A module and its own ancestors or descendants are one unit.
+            if target.starts_with(&current) || current.starts_with(&target) {
+                continue;
+            }
+            edges.entry(current.clone()).or_default().insert(target);
+        }
+    }
+    let mut cycles = Vec::new();
+    for (a, targets) in &edges {
+        for b in targets {
+            if a < b && edges.get(b).is_some_and(|t| t.contains(a)) {
+                cycles.push(format!("{} <-> {}", a.join("::"), b.join("::")));
+            }
+        }
+    }
+    cycles
+}
+
+#[test]
+fn no_two_modules_of_any_crate_import_each_other() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for krate in [
+        "policy-core",
+        "drivers/kobuki-protocol",
+        "drivers/scip2",
+        "controller",
+        "navsim",
+        "trainer",
+        "firmware-sim",
+    ] {
+        let cycles = cycles_of(&root.join(krate).join("src"));
+        assert!(cycles.is_empty(), "{krate}: {cycles:?}");
+    }
+}
+
+#[test]
+fn the_reader_finds_a_planted_cycle() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path();
+    std::fs::create_dir_all(src.join("maps")).unwrap();
+    std::fs::write(src.join("lib.rs"), "pub mod maps;\npub mod sim;\n").unwrap();
+    std::fs::write(src.join("sim.rs"), "use crate::maps::{load, Map};\n// crate::nothing\n").unwrap();
+    std::fs::write(src.join("maps/mod.rs"), "pub mod load;\n").unwrap();
+    std::fs::write(src.join("maps/load.rs"), "fn f() { super::super::sim::g() }\n").unwrap();
+    assert_eq!(cycles_of(src), ["maps::load <-> sim"]);
+}

@@ -32,9 +32,9 @@ fn module_of(src: &Path, file: &Path) -> Vec<String> {
     parts
 }
 
-/// The paths a file names, `crate::a::b` and `super::c` with `{...}` groups expanded, as
-/// (root, segments).
-fn named_paths(text: &str) -> Vec<(String, Vec<String>)> {
+/// The paths a file names, `crate::a::b` and `super::c` with `{...}` groups expanded, each
+/// as its segments (the first is `crate` or `super`).
+fn named_paths(text: &str) -> Vec<Vec<String>> {
     let code: String =
         text.lines().filter(|l| !l.trim_start().starts_with("//")).map(|l| format!("{l}\n")).collect();
     let mut out = Vec::new();
@@ -71,7 +71,7 @@ fn named_paths(text: &str) -> Vec<(String, Vec<String>)> {
                         if !first.is_empty() && first != "self" {
                             let mut s = segments.clone();
                             s.push(first.to_string());
-                            out.push((root.to_string(), s));
+                            out.push(s);
                         }
                     }
                     j = end;
@@ -81,7 +81,7 @@ fn named_paths(text: &str) -> Vec<(String, Vec<String>)> {
             }
             break;
         }
-        out.push((root.to_string(), segments));
+        out.push(segments);
         i = j.max(i + 1);
     }
     out
@@ -113,7 +113,7 @@ fn cycles_of(src: &Path) -> Vec<String> {
     for file in &files {
         let current = module_of(src, file);
         let text = std::fs::read_to_string(file).unwrap();
-        for (_, segments) in named_paths(&text) {
+        for segments in named_paths(&text) {
             let Some(target) = resolve(&modules, &current, &segments) else { continue };
             // A module and its own ancestors or descendants are one unit.
             if target.starts_with(&current) || current.starts_with(&target) {

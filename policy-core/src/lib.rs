@@ -7,6 +7,8 @@
 //!
 //! - [`obs`]: 1080-beam laser scan + relative target -> the 38-value observation
 //!   (min-pooling into sectors, normalisation to [-1, 1], the rules for bad readings);
+//! - [`frame`]: the one framing (magic, version, length, CRC-32) of the weights, demonstration
+//!   and checkpoint files;
 //! - [`weights`]: the postcard weights file (header, layers, CRC-32), decoded zero-copy from
 //!   flash, every defect reported as a distinct [`weights::DecodeError`];
 //! - [`mlp`]: the f32 forward pass over static buffers sized at compile time ([`mlp::Workspace`]);
@@ -31,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod crc32;
+pub mod frame;
 pub mod mlp;
 pub mod obs;
 pub mod policy;

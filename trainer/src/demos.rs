@@ -1,15 +1,19 @@
 //! Expert demonstrations: (observation, action) pairs at 5 Hz recorded from the expert, in a
 //! versioned, validated dataset file.
 //!
-//! File: postcard encoding of [`DatasetFile`] followed by the CRC-32 (little-endian) of those
-//! bytes. Loading checks the CRC, the magic, the version, every length and that every value is
-//! finite, so a truncated or corrupted dataset is an error, never silently shorter data.
+//! File: the project's common frame ([`policy_core::frame`], `weights/FORMAT.md`) with the magic
+//! `RIDS` around the postcard encoding of [`DatasetBody`]. Loading checks the magic, the version,
+//! the length, the CRC, every array length and that every value is finite, so a truncated or
+//! corrupted dataset is an error, never silently shorter data. Version 1 (until December 2026)
+//! was the same body after the magic and version, without the length, with the CRC after it; it
+//! still reads.
 
 use crate::expert::Expert;
 use indicatif::{ProgressBar, ProgressStyle};
 use navsim::sim::env::{Env, EpisodeConfig, Outcome, RewardKind};
 use navsim::sim::world::World;
 use policy_core::crc32::crc32;
+use policy_core::frame::{self, FrameError, FrameWriteError};
 use policy_core::obs::ObsConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -25,16 +29,14 @@ pub const DEMO_RECIPES: [(&str, &[&str], usize); 4] = [
 
 /// First bytes of a dataset file: "RIDS", Reinforced-Imitation Demonstration Set.
 pub const DATASET_MAGIC: [u8; 4] = *b"RIDS";
-/// Dataset format version.
-pub const DATASET_VERSION: u16 = 1;
+/// Dataset format version: 2 is the common frame.
+pub const DATASET_VERSION: u16 = 2;
 /// Expert attempts per requested trajectory before giving up (failed attempts are dropped).
 const MAX_ATTEMPTS_PER_TRAJECTORY: usize = 3;
 
-/// The serialised form.
+/// The serialised body (the same in versions 1 and 2).
 #[derive(Serialize, Deserialize)]
-struct DatasetFile {
-    magic: [u8; 4],
-    version: u16,
+struct DatasetBody {
     observation: ObsConfig,
     maps: Vec<String>,
     seed: u64,
@@ -65,18 +67,39 @@ pub struct Demonstrations {
 
 /// Why a dataset could not be read or written.
 #[derive(Debug)]
+#[non_exhaustive]
 pub enum DatasetError {
     /// Reading or writing failed.
     Io(String, std::io::Error),
-    /// The file is corrupted, truncated, of another format or version, or inconsistent.
+    /// The file is not a well-framed demonstrations file: another kind, truncated or damaged.
+    Frame(String, FrameError),
+    /// A format version this build does not read.
+    UnsupportedVersion {
+        /// The file.
+        file: String,
+        /// Its version.
+        found: u16,
+        /// The newest this build reads.
+        supported: u16,
+    },
+    /// The body does not decode or is inconsistent.
     Invalid(String, String),
+    /// The dataset is too large for its frame (4 GiB).
+    TooLarge(FrameWriteError),
 }
 
 impl std::fmt::Display for DatasetError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             DatasetError::Io(path, e) => write!(f, "{path}: {e}"),
+            DatasetError::Frame(path, e) => write!(f, "{path} is not a valid demonstrations file: {e}"),
+            DatasetError::UnsupportedVersion { file, found, supported } => write!(
+                f,
+                "{file}: demonstrations format version {found}, this trainer reads versions 1 to {supported}: \
+                 update the trainer or record them again with `trainer expert`"
+            ),
             DatasetError::Invalid(path, why) => write!(f, "{path} is not a valid demonstrations file: {why}"),
+            DatasetError::TooLarge(e) => write!(f, "the demonstrations do not fit one file: {e}"),
         }
     }
 }
@@ -99,11 +122,9 @@ impl Demonstrations {
         self.episode_starts.len()
     }
 
-    /// Encodes the dataset with its trailing CRC.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let file = DatasetFile {
-            magic: DATASET_MAGIC,
-            version: DATASET_VERSION,
+    /// Encodes the dataset in its frame.
+    pub fn to_bytes(&self) -> Result<Vec<u8>, DatasetError> {
+        let body = DatasetBody {
             observation: self.observation,
             maps: self.maps.clone(),
             seed: self.seed,
@@ -111,29 +132,30 @@ impl Demonstrations {
             observations: self.observations.clone(),
             actions: self.actions.clone(),
         };
-        let mut bytes = postcard::to_allocvec(&file).expect("serialising to memory cannot fail");
-        let crc = crc32(&bytes);
-        bytes.extend_from_slice(&crc.to_le_bytes());
-        bytes
+        let body = postcard::to_allocvec(&body)
+            .map_err(|e| DatasetError::Invalid("the demonstrations".into(), e.to_string()))?;
+        let mut out = vec![0; frame::frame_len(DATASET_VERSION, body.len()).map_err(DatasetError::TooLarge)?];
+        frame::write(DATASET_MAGIC, DATASET_VERSION, &body, &mut out).map_err(DatasetError::TooLarge)?;
+        Ok(out)
     }
 
     /// Decodes and validates a dataset; `name` is used in error messages.
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<Self, DatasetError> {
         let invalid = |why: String| DatasetError::Invalid(name.to_string(), why);
-        let (content, stored) =
-            bytes.split_at_checked(bytes.len().wrapping_sub(4)).ok_or_else(|| invalid("truncated".into()))?;
-        let computed = crc32(content);
-        if stored != computed.to_le_bytes() {
-            return Err(invalid(format!("CRC-32 mismatch (content {computed:08X})")));
-        }
-        if content.get(..4) != Some(&DATASET_MAGIC[..]) {
-            return Err(invalid("wrong magic (not a demonstrations file)".into()));
-        }
-        let file: DatasetFile =
-            postcard::from_bytes(content).map_err(|e| invalid(format!("malformed: {e}")))?;
-        if file.version != DATASET_VERSION {
-            return Err(invalid(format!("version {}, this build reads {DATASET_VERSION}", file.version)));
-        }
+        let framing = |e: FrameError| DatasetError::Frame(name.to_string(), e);
+        let opened = frame::open(bytes, DATASET_MAGIC).map_err(framing)?;
+        let body = match opened.version() {
+            1 => version_1_body(bytes).map_err(framing)?,
+            DATASET_VERSION => opened.body().map_err(framing)?,
+            found => {
+                return Err(DatasetError::UnsupportedVersion {
+                    file: name.to_string(),
+                    found,
+                    supported: DATASET_VERSION,
+                });
+            }
+        };
+        let file: DatasetBody = postcard::from_bytes(body).map_err(|e| invalid(format!("malformed: {e}")))?;
         file.observation.plan().map_err(|e| invalid(format!("observation config: {e}")))?;
         let obs_len = file.observation.observation_len();
         let steps = file.actions.len() / 2;
@@ -165,7 +187,7 @@ impl Demonstrations {
 
     /// Writes the dataset atomically (a temporary file, then a rename).
     pub fn save(&self, path: &Path) -> Result<(), DatasetError> {
-        navsim::files::write_atomically(path, &self.to_bytes())
+        navsim::files::write_atomically(path, &self.to_bytes()?)
             .map_err(|e| DatasetError::Io(path.display().to_string(), e))
     }
 
@@ -175,6 +197,22 @@ impl Demonstrations {
         let bytes = std::fs::read(path).map_err(|e| DatasetError::Io(name.clone(), e))?;
         Self::from_bytes(&bytes, &name)
     }
+}
+
+/// The body of a version-1 file: `RIDS`, the version varint (one byte, 1), the postcard body,
+/// then the CRC-32 (little-endian) of everything before it.
+fn version_1_body(bytes: &[u8]) -> Result<&[u8], FrameError> {
+    const BODY_START: usize = 5;
+    let truncated = FrameError::Truncated { needed: BODY_START + frame::CRC_BYTES, available: bytes.len() };
+    let (content, stored) =
+        bytes.split_at_checked(bytes.len().wrapping_sub(frame::CRC_BYTES)).ok_or(truncated)?;
+    let body = content.get(BODY_START..).ok_or(truncated)?;
+    let stored = u32::from_le_bytes(stored.try_into().map_err(|_| truncated)?);
+    let computed = crc32(content);
+    if stored != computed {
+        return Err(FrameError::ChecksumMismatch { stored, computed });
+    }
+    Ok(body)
 }
 
 /// Records `trajectories` successful expert trajectories on `worlds` (a uniform map choice per
@@ -250,13 +288,13 @@ mod tests {
     #[test]
     fn round_trip() {
         let d = sample();
-        assert_eq!(Demonstrations::from_bytes(&d.to_bytes(), "x").unwrap(), d);
+        assert_eq!(Demonstrations::from_bytes(&d.to_bytes().unwrap(), "x").unwrap(), d);
         assert_eq!((d.len(), d.trajectories()), (3, 2));
     }
 
     #[test]
     fn corruption_truncation_and_inconsistency_are_errors() {
-        let bytes = sample().to_bytes();
+        let bytes = sample().to_bytes().unwrap();
         for cut in [0, 3, bytes.len() / 2, bytes.len() - 1] {
             assert!(Demonstrations::from_bytes(&bytes[..cut], "x").is_err(), "cut {cut}");
         }
@@ -269,12 +307,60 @@ mod tests {
         d.actions.push(1.0);
         d.actions.push(f32::NAN);
         d.observations.extend([0.0; 12]);
-        let err = Demonstrations::from_bytes(&d.to_bytes(), "demo.rids").unwrap_err().to_string();
+        let err = Demonstrations::from_bytes(&d.to_bytes().unwrap(), "demo.rids").unwrap_err().to_string();
         assert!(err.contains("demo.rids") && err.contains("not finite"), "{err}");
         let mut d = sample();
         d.episode_starts = vec![0, 5];
         assert!(
-            Demonstrations::from_bytes(&d.to_bytes(), "x").unwrap_err().to_string().contains("boundaries")
+            Demonstrations::from_bytes(&d.to_bytes().unwrap(), "x")
+                .unwrap_err()
+                .to_string()
+                .contains("boundaries")
         );
+    }
+
+    #[test]
+    fn a_version_1_file_written_as_version_1_wrote_it_still_reads() {
+        // Version 1's writer: postcard of this struct (magic and version first), then the
+        // CRC-32 of those bytes.
+        #[derive(Serialize)]
+        struct Version1 {
+            magic: [u8; 4],
+            version: u16,
+            observation: ObsConfig,
+            maps: Vec<String>,
+            seed: u64,
+            episode_starts: Vec<u32>,
+            observations: Vec<f32>,
+            actions: Vec<f32>,
+        }
+        let d = sample();
+        let mut bytes = postcard::to_allocvec(&Version1 {
+            magic: *b"RIDS",
+            version: 1,
+            observation: d.observation,
+            maps: d.maps.clone(),
+            seed: d.seed,
+            episode_starts: vec![0, 2],
+            observations: d.observations.clone(),
+            actions: d.actions.clone(),
+        })
+        .unwrap();
+        let crc = crc32(&bytes);
+        bytes.extend_from_slice(&crc.to_le_bytes());
+        assert_eq!(Demonstrations::from_bytes(&bytes, "old.rids").unwrap(), d);
+        bytes[7] ^= 1;
+        assert!(matches!(
+            Demonstrations::from_bytes(&bytes, "old.rids"),
+            Err(DatasetError::Frame(_, FrameError::ChecksumMismatch { .. }))
+        ));
+    }
+
+    #[test]
+    fn a_newer_version_names_both() {
+        let mut bytes = sample().to_bytes().unwrap();
+        bytes[4] = 9;
+        let message = Demonstrations::from_bytes(&bytes, "new.rids").unwrap_err().to_string();
+        assert!(message.contains("version 9") && message.contains("1 to 2"), "{message}");
     }
 }

@@ -5,7 +5,7 @@ use trainer::rl::checkpoint::Checkpoint;
 
 /// The shipped default's run, written in format version 1 (before domain randomisation).
 #[test]
-fn the_shipped_version_1_checkpoint_migrates_with_randomisation_off_and_re_encodes_as_version_2() {
+fn the_shipped_version_1_checkpoint_migrates_with_randomisation_off_and_re_encodes_as_version_3() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/checkpoint.bin");
     let bytes = std::fs::read(path).unwrap();
     assert_eq!(&bytes[..8], b"RINAVCK1", "the shipped file is version 1");
@@ -22,6 +22,6 @@ fn the_shipped_version_1_checkpoint_migrates_with_randomisation_off_and_re_encod
     assert_eq!(old.iteration, 450);
     assert_eq!(old.config.domain, Domain::OFF);
     let again = Checkpoint::from_bytes(&old.to_bytes().unwrap()).unwrap();
-    assert_eq!(&old.to_bytes().unwrap()[..8], b"RINAVCK2");
+    assert_eq!(&old.to_bytes().unwrap()[..5], b"RICK\x03");
     assert_eq!(again, old);
 }

@@ -1,12 +1,9 @@
 //! Zero-copy decoding and validation of a weights file.
 
 use super::{ACTIONS, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, Malformation, NumericKind};
-use crate::crc32::crc32;
+use crate::frame::{self, Field, FrameError};
 use crate::obs::ObsConfigError;
 use crate::quant::Requant;
-
-/// Bytes of the CRC-32 trailer.
-const CRC_BYTES: usize = 4;
 
 /// A decoded, validated model whose weight arrays borrow the file's bytes.
 #[derive(Clone, Debug, PartialEq)]
@@ -147,58 +144,38 @@ impl From<HeaderError> for DecodeError {
     }
 }
 
-/// Splits `n` bytes off the front of `bytes`, or reports how many the file needed.
-fn take(bytes: &[u8], n: usize, offset: usize, file_len: usize) -> Result<(&[u8], &[u8]), DecodeError> {
-    bytes
-        .split_at_checked(n)
-        .ok_or(DecodeError::Truncated { needed: offset.saturating_add(n), available: file_len })
-}
-
-/// Maps a postcard error on a framing varint to `Truncated` (at least one more byte needed)
-/// when the bytes ran out inside it.
-fn framing_error(part: Part, error: postcard::Error, file_len: usize) -> DecodeError {
-    if error == postcard::Error::DeserializeUnexpectedEnd {
-        DecodeError::Truncated { needed: file_len.saturating_add(1), available: file_len }
-    } else {
-        DecodeError::Malformed { part, error: Malformation::of(error) }
+impl From<FrameError> for DecodeError {
+    /// The weights decoder's own names for the framing's defects.
+    fn from(e: FrameError) -> Self {
+        match e {
+            FrameError::Truncated { needed, available } => DecodeError::Truncated { needed, available },
+            FrameError::BadMagic { found, .. } => DecodeError::BadMagic { found },
+            FrameError::BadVarint { field } => DecodeError::Malformed {
+                part: match field {
+                    Field::Version => Part::Version,
+                    Field::BodyLength => Part::BodyLength,
+                },
+                error: Malformation::BadVarint,
+            },
+            FrameError::TrailingBytes { count } => DecodeError::TrailingBytes { count },
+            FrameError::ChecksumMismatch { stored, computed } => {
+                DecodeError::ChecksumMismatch { stored, computed }
+            }
+        }
     }
 }
 
 impl<'a> Model<'a> {
     /// Decodes and validates a weights file without copying its arrays.
     pub fn from_bytes(file: &'a [u8]) -> Result<Self, DecodeError> {
-        let file_len = file.len();
-        let (magic, rest) = take(file, MAGIC.len(), 0, file_len)?;
-        if magic != MAGIC {
-            let mut found = [0u8; 4];
-            found.copy_from_slice(magic);
-            return Err(DecodeError::BadMagic { found });
+        let opened = frame::open(file, MAGIC)?;
+        if opened.version() != FORMAT_VERSION {
+            return Err(DecodeError::UnsupportedVersion {
+                found: opened.version(),
+                supported: FORMAT_VERSION,
+            });
         }
-        let (version, rest) =
-            postcard::take_from_bytes::<u16>(rest).map_err(|e| framing_error(Part::Version, e, file_len))?;
-        if version != FORMAT_VERSION {
-            return Err(DecodeError::UnsupportedVersion { found: version, supported: FORMAT_VERSION });
-        }
-        let (body_len, rest) = postcard::take_from_bytes::<u32>(rest)
-            .map_err(|e| framing_error(Part::BodyLength, e, file_len))?;
-        let body_start = file_len - rest.len();
-        let (body, rest) = take(rest, body_len as usize, body_start, file_len)?;
-        let (stored, trailing) = take(rest, CRC_BYTES, body_start + body.len(), file_len)?;
-        if !trailing.is_empty() {
-            return Err(DecodeError::TrailingBytes { count: trailing.len() });
-        }
-        let mut crc_bytes = [0u8; CRC_BYTES];
-        crc_bytes.copy_from_slice(stored);
-        let stored = u32::from_le_bytes(crc_bytes);
-        let content_len = body_start + body.len();
-        let (content, _) = file
-            .split_at_checked(content_len)
-            .ok_or(DecodeError::Truncated { needed: content_len, available: file_len })?;
-        let computed = crc32(content);
-        if stored != computed {
-            return Err(DecodeError::ChecksumMismatch { stored, computed });
-        }
-        Self::from_body(body)
+        Self::from_body(opened.body()?)
     }
 
     /// Parses and validates the postcard body (header and layers).

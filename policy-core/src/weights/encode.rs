@@ -1,7 +1,7 @@
 //! Writing a weights file into a caller's buffer (no allocation).
 
 use super::{DecodeError, FORMAT_VERSION, Header, LayerRecord, MAGIC, Malformation, Model};
-use crate::crc32::crc32;
+use crate::frame::{self, FrameWriteError};
 use postcard::ser_flavors::Size;
 
 /// Why [`encode`] wrote no file.
@@ -35,6 +35,17 @@ fn serialize_error(error: postcard::Error) -> EncodeError {
     EncodeError::Serialize(Malformation::of(error))
 }
 
+impl From<FrameWriteError> for EncodeError {
+    fn from(e: FrameWriteError) -> Self {
+        match e {
+            FrameWriteError::BufferTooSmall { needed, available } => {
+                EncodeError::BufferTooSmall { needed, available }
+            }
+            FrameWriteError::TooLarge { .. } => EncodeError::TooLarge,
+        }
+    }
+}
+
 fn body_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<usize, EncodeError> {
     let mut total = postcard::serialize_with_flavor(header, Size::default()).map_err(serialize_error)?;
     for layer in layers {
@@ -45,12 +56,7 @@ fn body_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<usize, En
 
 /// Bytes [`encode`] writes for this header and these layers.
 pub fn encoded_len(header: &Header<'_>, layers: &[LayerRecord<'_>]) -> Result<usize, EncodeError> {
-    let body = body_len(header, layers)?;
-    let body32 = u32::try_from(body).map_err(|_| EncodeError::TooLarge)?;
-    let version =
-        postcard::serialize_with_flavor(&FORMAT_VERSION, Size::default()).map_err(serialize_error)?;
-    let length = postcard::serialize_with_flavor(&body32, Size::default()).map_err(serialize_error)?;
-    Ok(MAGIC.len() + version + length + body + 4)
+    Ok(frame::frame_len(FORMAT_VERSION, body_len(header, layers)?)?)
 }
 
 /// Serialises `value` at the front of `out`, returning the rest of `out`.
@@ -68,27 +74,18 @@ pub fn encode(header: &Header<'_>, layers: &[LayerRecord<'_>], out: &mut [u8]) -
     if layers.len() != expected {
         return Err(EncodeError::LayerCount { expected, found: layers.len() });
     }
-    let needed = encoded_len(header, layers)?;
-    let available = out.len();
-    let Some(file) = out.get_mut(..needed) else {
-        return Err(EncodeError::BufferTooSmall { needed, available });
-    };
     let body = body_len(header, layers)?;
-    let body32 = u32::try_from(body).map_err(|_| EncodeError::TooLarge)?;
-    let (magic, rest) = file.split_at_mut(MAGIC.len());
-    magic.copy_from_slice(&MAGIC);
-    let rest = put(&FORMAT_VERSION, rest)?;
-    let mut rest = put(&body32, rest)?;
+    let needed = frame::frame_len(FORMAT_VERSION, body)?;
+    let mut rest = frame::write_header(MAGIC, FORMAT_VERSION, body, out)?;
     rest = put(header, rest)?;
     for layer in layers {
         rest = put(layer, rest)?;
     }
-    // `rest` is now exactly the 4-byte CRC slot: the sizes above came from the same serialiser.
+    // `rest` is now empty: the body's size came from the same serialiser.
     let _ = rest;
-    let (content, trailer) = file
-        .split_at_mut_checked(needed.saturating_sub(4))
-        .ok_or(EncodeError::BufferTooSmall { needed, available })?;
-    trailer.copy_from_slice(&crc32(content).to_le_bytes());
+    let available = out.len();
+    let file = out.get_mut(..needed).ok_or(EncodeError::BufferTooSmall { needed, available })?;
+    frame::seal(file)?;
     Model::from_bytes(file).map_err(EncodeError::Invalid)?;
     Ok(needed)
 }

@@ -1,33 +1,34 @@
 //! Checkpoints: the whole state of a run between iterations, written atomically (a temporary
 //! file, then a rename), so a killed run resumes from the last complete one.
 //!
-//! Layout: the magic `RINAVCK` and the format version as one ASCII digit (`RINAVCK2`), the
-//! CRC-32 (IEEE, little-endian u32) of the body, then the body in postcard. The body holds the
-//! configuration, the iterations done, the wall time so far, both networks and the log-stds.
-//! Nothing else is needed to resume: every iteration's randomness is derived from the run seed
-//! and the iteration number.
+//! The file is the project's common frame ([`policy_core::frame`], `weights/FORMAT.md`) with the
+//! magic `RICK` around a postcard body: the configuration, the iterations done, the wall time so
+//! far, both networks and the log-stds. Nothing else is needed to resume: every iteration's
+//! randomness is derived from the run seed and the iteration number.
 //!
-//! Versions: 1 (until December 2026) had no domain randomisation in its configuration; a
-//! version-1 checkpoint is read through its frozen layout ([`v1`]) and migrates with
-//! randomisation off, which is what it ran with. A newer version than this build knows is an
-//! error naming both.
+//! Versions: 1 and 2 (until December 2026) had a frame of their own ([`legacy`]); 1 also had no
+//! domain randomisation in its configuration and migrates with it off, which is what it ran
+//! with. 3 is version 2's body in the common frame. A newer version than this build knows is an
+//! error naming both. When [`Checkpoint`] changes, freeze today's body as a layout of its own
+//! (as [`v1`] is) and bump [`VERSION`].
 
+mod legacy;
 mod v1;
 
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
 use crate::nn::{Activation, Mlp};
 use crate::params::{Dense, MlpParams};
-use policy_core::crc32::crc32;
+use policy_core::frame::{self, FrameError};
 use policy_core::weights::ActionRange;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// The first bytes of a checkpoint, before the version digit.
-pub const MAGIC: &[u8; 7] = b"RINAVCK";
+/// The first bytes of a checkpoint: "RICK", Reinforced-Imitation ChecKpoint.
+pub const MAGIC: [u8; 4] = *b"RICK";
 /// The version this build writes.
-pub const VERSION: u8 = 2;
+pub const VERSION: u16 = 3;
 
 /// A network's shape and parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,22 +104,17 @@ pub enum CheckpointError {
         /// The error.
         error: std::io::Error,
     },
-    /// The file does not start with [`MAGIC`] and a version digit.
+    /// The file starts with neither [`MAGIC`] nor the older versions' magic.
     NotACheckpoint,
     /// A checkpoint of a format version this build does not read.
     UnsupportedVersion {
         /// The file's version.
-        found: u8,
+        found: u16,
         /// The newest this build reads.
-        supported: u8,
+        supported: u16,
     },
-    /// The CRC does not match: the file is damaged.
-    Corrupt {
-        /// CRC stored.
-        stored: u32,
-        /// CRC of the body.
-        computed: u32,
-    },
+    /// The frame is damaged or truncated.
+    Frame(FrameError),
     /// The body does not encode or decode: postcard's reason.
     Decode(String),
     /// A network's parameter count does not match its sizes.
@@ -134,15 +130,18 @@ impl fmt::Display for CheckpointError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CheckpointError::Io { path, error } => write!(f, "{}: {error}", path.display()),
-            CheckpointError::NotACheckpoint => write!(f, "not a checkpoint (no \"RINAVCK\" magic)"),
-            CheckpointError::UnsupportedVersion { found, supported } => write!(
+            CheckpointError::NotACheckpoint => write!(f, "not a checkpoint (no \"RICK\" magic)"),
+            CheckpointError::UnsupportedVersion { found, supported } if found > supported => write!(
                 f,
                 "checkpoint format version {found} is newer than this trainer reads (versions 1 to {supported}): \
                  update the trainer"
             ),
-            CheckpointError::Corrupt { stored, computed } => {
-                write!(f, "checkpoint damaged: CRC {computed:#010x}, stored {stored:#010x}")
-            }
+            CheckpointError::UnsupportedVersion { found, supported } => write!(
+                f,
+                "checkpoint format version {found} in a \"RICK\" frame: no trainer writes that (this one \
+                 reads versions 1 to {supported})"
+            ),
+            CheckpointError::Frame(e) => write!(f, "checkpoint {e}"),
             CheckpointError::Decode(e) => write!(f, "checkpoint body does not decode: {e}"),
             CheckpointError::Shape { sizes, params } => {
                 write!(f, "checkpoint network of sizes {sizes:?} holds {params} parameters")
@@ -157,34 +156,27 @@ impl Checkpoint {
     /// The encoded file.
     pub fn to_bytes(&self) -> Result<Vec<u8>, CheckpointError> {
         let body = postcard::to_allocvec(self).map_err(|e| CheckpointError::Decode(e.to_string()))?;
-        let mut out = Vec::with_capacity(body.len() + 12);
-        out.extend_from_slice(MAGIC);
-        out.push(b'0' + VERSION);
-        out.extend_from_slice(&crc32(&body).to_le_bytes());
-        out.extend_from_slice(&body);
+        let too_large = |e: frame::FrameWriteError| CheckpointError::Decode(e.to_string());
+        let mut out = vec![0; frame::frame_len(VERSION, body.len()).map_err(too_large)?];
+        frame::write(MAGIC, VERSION, &body, &mut out).map_err(too_large)?;
         Ok(out)
     }
 
     /// Decodes a file's bytes, migrating older versions.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, CheckpointError> {
-        if bytes.len() < 12 || &bytes[..7] != MAGIC || !bytes[7].is_ascii_digit() {
+        let checkpoint = if legacy::is_legacy(bytes) {
+            legacy::from_bytes(bytes)?
+        } else if !bytes.starts_with(&MAGIC) {
             return Err(CheckpointError::NotACheckpoint);
-        }
-        let version = bytes[7] - b'0';
-        if version == 0 || version > VERSION {
-            return Err(CheckpointError::UnsupportedVersion { found: version, supported: VERSION });
-        }
-        let stored = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-        let computed = crc32(&bytes[12..]);
-        if stored != computed {
-            return Err(CheckpointError::Corrupt { stored, computed });
-        }
-        let body = &bytes[12..];
-        let checkpoint: Checkpoint = if version == 1 {
-            postcard::from_bytes::<v1::Checkpoint>(body)
-                .map_err(|e| CheckpointError::Decode(e.to_string()))?
-                .into()
         } else {
+            let opened = frame::open(bytes, MAGIC).map_err(CheckpointError::Frame)?;
+            if opened.version() != VERSION {
+                return Err(CheckpointError::UnsupportedVersion {
+                    found: opened.version(),
+                    supported: VERSION,
+                });
+            }
+            let body = opened.body().map_err(CheckpointError::Frame)?;
             postcard::from_bytes(body).map_err(|e| CheckpointError::Decode(e.to_string()))?
         };
         checkpoint.policy.to_mlp(Activation::Tanh)?;
@@ -247,17 +239,44 @@ mod tests {
             bad[k] ^= 0x10;
             assert!(Checkpoint::from_bytes(&bad).is_err(), "byte {k}");
         }
-        assert!(matches!(Checkpoint::from_bytes(&bytes[..5]), Err(CheckpointError::NotACheckpoint)));
+        assert!(matches!(Checkpoint::from_bytes(&bytes[..3]), Err(CheckpointError::NotACheckpoint)));
+        assert!(matches!(
+            Checkpoint::from_bytes(&bytes[..9]),
+            Err(CheckpointError::Frame(FrameError::Truncated { .. }))
+        ));
     }
 
     #[test]
     fn a_newer_version_is_refused_naming_both_versions() {
-        let mut bytes = checkpoint().to_bytes().unwrap();
-        assert_eq!(&bytes[..8], b"RINAVCK2");
-        bytes[7] = b'7';
-        let error = Checkpoint::from_bytes(&bytes).unwrap_err();
-        assert!(matches!(error, CheckpointError::UnsupportedVersion { found: 7, supported: 2 }), "{error:?}");
-        let message = error.to_string();
-        assert!(message.contains("version 7") && message.contains("1 to 2"), "{message}");
+        let bytes = checkpoint().to_bytes().unwrap();
+        assert_eq!(&bytes[..5], b"RICK\x03");
+        for newer in [b"RICK\x07".to_vec(), b"RINAVCK7".to_vec()] {
+            let mut bad = bytes.clone();
+            bad.splice(..5, newer);
+            let error = Checkpoint::from_bytes(&bad).unwrap_err();
+            assert!(
+                matches!(error, CheckpointError::UnsupportedVersion { found: 7, supported: 3 }),
+                "{error:?}"
+            );
+            let message = error.to_string();
+            assert!(message.contains("version 7") && message.contains("1 to 3"), "{message}");
+        }
+    }
+
+    #[test]
+    fn a_version_2_file_written_from_its_specification_still_reads() {
+        // Version 2: "RINAVCK2", the CRC-32 of the body (little-endian), the postcard body.
+        let c = checkpoint();
+        let body = postcard::to_allocvec(&c).unwrap();
+        let mut bytes = b"RINAVCK2".to_vec();
+        bytes.extend_from_slice(&policy_core::crc32::crc32(&body).to_le_bytes());
+        bytes.extend_from_slice(&body);
+        assert_eq!(Checkpoint::from_bytes(&bytes).unwrap(), c);
+        let last = bytes.len() - 1;
+        bytes[last] ^= 1;
+        assert!(matches!(
+            Checkpoint::from_bytes(&bytes),
+            Err(CheckpointError::Frame(FrameError::ChecksumMismatch { .. }))
+        ));
     }
 }

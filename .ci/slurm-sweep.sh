@@ -102,7 +102,7 @@ wait_iteration() {
     return 1
 }
 
-budget=(--iterations 3 --steps 2000 --il-steps 200 --cpus-per-task 1 --mem 1G --time 00:10:00 --max-running 2)
+budget=(--iterations 3 --steps-per-iteration 2000 --il-steps 200 --cpus-per-task 1 --mem 1G --time 00:10:00 --max-running 2)
 
 echo "-- a sweep of 2 recipes x 2 seeds as one array job"
 "$trainer" sweep plan --recipes CPO123,s10+CPO --seeds 1,2 "${budget[@]}" --out "$work/sweep"
@@ -114,7 +114,7 @@ wait_job "$job" 600
 test -s "$work/sweep/results.json" && test -s "$work/sweep/results.md" && test -s "$work/sweep/bars.png"
 
 echo "-- scancel a running task, resubmit, and compare with an uninterrupted run"
-long=(--recipes CPO123 --seeds 3 --iterations 8 --steps 2000 --il-steps 200 --set checkpoint_every=1)
+long=(--recipes CPO123 --seeds 3 --iterations 8 --steps-per-iteration 2000 --il-steps 200 --set checkpoint_every=1)
 "$trainer" sweep plan "${long[@]}" --cpus-per-task 2 --mem 1G --time 00:10:00 --out "$work/cut"
 "$trainer" sweep plan "${long[@]}" --out "$work/whole"
 job=$(sbatch --parsable "$work/cut/sweep.sbatch")

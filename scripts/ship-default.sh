@@ -35,6 +35,6 @@ trainer plot eval "$out/eval-f32.json" "$out/eval-int8.json" --out "$out/eval.pn
 for map in maze clutter; do
     trainer eval --policy weights/default-int8.postcard --maps $map --episodes 30 \
         --trajectories "$out/trajectories-$map.jsonl" > /dev/null
-    trainer maps render $map --episodes "$out/trajectories-$map.jsonl" -o "$out/$map-int8.png"
+    trainer maps render --map $map --episodes "$out/trajectories-$map.jsonl" -o "$out/$map-int8.png"
     rm "$out/trajectories-$map.jsonl"
 done

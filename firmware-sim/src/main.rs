@@ -26,19 +26,19 @@ enum Command {
     /// gets {"line": N, "error": "..."} and the run goes on; null stands for NaN and the
     /// strings "inf", "-inf", "nan" for themselves.
     Infer {
-        /// Weights file (policy-core postcard format).
+        /// The policy: a weights file (policy-core postcard format).
         #[arg(long)]
-        weights: PathBuf,
+        policy: PathBuf,
     },
-    /// Accuracy of a candidate weights file (e.g. int8) against a reference (e.g. its f32
-    /// source) on synthetic scans of random rooms: mean and max |error| of v and omega.
+    /// Accuracy of a policy (e.g. int8) against a reference policy (e.g. its f32 source) on
+    /// synthetic scans of random rooms: mean and max |error| of v and omega.
     Compare {
-        /// Reference weights file.
+        /// The policy to judge: a weights file.
+        #[arg(long)]
+        policy: PathBuf,
+        /// The reference policy: a weights file.
         #[arg(long)]
         reference: PathBuf,
-        /// Candidate weights file.
-        #[arg(long)]
-        candidate: PathBuf,
         /// Number of observations.
         #[arg(long, default_value_t = 10_000)]
         observations: usize,
@@ -54,9 +54,9 @@ enum Command {
     /// fixed evaluation pairs of each map. Prints success / timeout / crash per map, the
     /// per-cycle compute time against the 200 ms period, deadline misses and safety stops.
     Run {
-        /// Weights file.
+        /// The policy: a weights file.
         #[arg(long)]
-        weights: PathBuf,
+        policy: PathBuf,
         /// Maps (built-in names or YAML files), comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
         maps: Vec<String>,
@@ -96,12 +96,12 @@ enum Command {
     /// non-zero when the int8 image is not bit-exact or over a budget (1.5 M instructions per
     /// step, 512 KiB flash, 64 KiB RAM). Needs scripts/install-cortex-m-toolchain.sh.
     Pil {
-        /// int8 weights file.
+        /// The int8 policy: a weights file.
         #[arg(long, default_value = "weights/default-int8.postcard")]
-        weights: PathBuf,
-        /// f32 weights file, measured too.
+        policy: PathBuf,
+        /// Its f32 policy, measured too: a weights file.
         #[arg(long, default_value = "weights/default-f32.postcard")]
-        f32_weights: PathBuf,
+        f32_policy: PathBuf,
         /// Embedded synthetic scans.
         #[arg(long, default_value_t = 8)]
         samples: usize,
@@ -184,16 +184,16 @@ fn print_pil(report: &pil::PilReport) {
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
-        Command::Infer { weights } => {
-            let file = WeightsFile::read(&weights)?;
+        Command::Infer { policy } => {
+            let file = WeightsFile::read(&policy)?;
             let policy = file.policy()?;
             let summary = infer::run(&policy, io::stdin().lock(), io::stdout().lock())?;
             if summary.rejected > 0 {
                 eprintln!("firmware-sim: {} lines answered, {} rejected", summary.answered, summary.rejected);
             }
         }
-        Command::Compare { reference, candidate, observations, seed, json } => {
-            let (rf, cf) = (WeightsFile::read(&reference)?, WeightsFile::read(&candidate)?);
+        Command::Compare { policy, reference, observations, seed, json } => {
+            let (rf, cf) = (WeightsFile::read(&reference)?, WeightsFile::read(&policy)?);
             let samples = synthetic::samples(observations, seed);
             let result = compare::compare(&rf.policy()?, &cf.policy()?, &samples)
                 .map_err(|e| format!("comparison failed: {e}"))?;
@@ -212,8 +212,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        Command::Run { weights, maps, episodes, faults, seed, link, budget_ms, no_safety_field, json } => {
-            let file = WeightsFile::read(&weights)?;
+        Command::Run { policy, maps, episodes, faults, seed, link, budget_ms, no_safety_field, json } => {
+            let file = WeightsFile::read(&policy)?;
             let faults = Faults::parse(&faults)?;
             let link = match link {
                 Link::Memory => LinkKind::Memory,
@@ -280,8 +280,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 println!("{value}");
             }
         }
-        Command::Pil { weights, f32_weights, samples, seed, json } => {
-            let report = pil::run(&pil::PilSetup::default_for_repo(), &weights, &f32_weights, samples, seed)?;
+        Command::Pil { policy, f32_policy, samples, seed, json } => {
+            let report = pil::run(&pil::PilSetup::default_for_repo(), &policy, &f32_policy, samples, seed)?;
             if json {
                 println!("{}", serde_json::to_string(&report)?);
             } else {

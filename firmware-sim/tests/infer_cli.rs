@@ -10,7 +10,7 @@ fn weights(name: &str) -> String {
 
 fn infer(weights_path: &str, stdin: &str) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_firmware-sim"))
-        .args(["infer", "--weights", weights_path])
+        .args(["infer", "--policy", weights_path])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -115,4 +115,17 @@ fn a_bad_weights_file_ends_the_run_with_a_message() {
         assert!(out.stdout.is_empty());
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_policy_file_is_named_policy_in_every_command() {
+    for command in ["infer", "compare", "run", "pil"] {
+        let help =
+            Command::new(env!("CARGO_BIN_EXE_firmware-sim")).args([command, "--help"]).output().unwrap();
+        let help = String::from_utf8(help.stdout).unwrap();
+        assert!(help.contains("--policy <POLICY>"), "{command}: {help}");
+        for retired in ["--weights", "--f32-weights", "--candidate"] {
+            assert!(!help.contains(retired), "{command}: {retired}");
+        }
+    }
 }

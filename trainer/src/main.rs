@@ -18,7 +18,8 @@ enum Command {
     /// Built-in maps, map_server files and procedural map families.
     #[command(subcommand)]
     Maps(trainer::cli::maps::MapsCommand),
-    /// Print the simulated laser scan of a robot at a pose: {"ranges": [1080 numbers]}.
+    /// Print the simulated laser scan of a robot at a pose: {"scan": [1080 ranges]}, and with
+    /// --target a request line of `firmware-sim infer`: {"scan": [...], "target": [x, y]}.
     Scan(cli::sim::ScanArgs),
     /// Benchmarks.
     #[command(subcommand)]

@@ -41,7 +41,7 @@ fn scan_prints_1080_ranges_matching_the_room_geometry() {
     let out = trainer(&["scan", "--map", yaml.to_str().unwrap(), "--pose", "0.87,1.0,0"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let json: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let ranges: Vec<f64> = json["ranges"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let ranges: Vec<f64> = json["scan"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
     assert_eq!(ranges.len(), 1080);
     for (beam, expected) in [(540, 1.95), (180, 1.45), (900, 1.45), (0, 1.45 * 2f64.sqrt())] {
         assert!((ranges[beam] - expected).abs() < 1e-4, "beam {beam}: {} vs {expected}", ranges[beam]);
@@ -65,7 +65,7 @@ fn pairs_demos_and_expert_eval_on_a_builtin_map() {
     let demos = dir.join("s2.rids");
     let out = trainer(&[
         "demos",
-        "--map",
+        "--maps",
         "simple",
         "--trajectories",
         "2",
@@ -150,7 +150,7 @@ fn the_command_line_lists_generates_and_renders() {
     let png_path = dir.join("m.png");
     let yaml_path = dir.join("maze-4.yaml");
     let episodes = dir.join("e.jsonl");
-    let args = ["maps", "render", yaml_path.to_str().unwrap(), "-o", png_path.to_str().unwrap()];
+    let args = ["maps", "render", "--map", yaml_path.to_str().unwrap(), "-o", png_path.to_str().unwrap()];
     let rendered =
         trainer(&[&args[..], &["--episodes", episodes.to_str().unwrap(), "--scale", "3"]].concat());
     assert!(rendered.status.success(), "{}", String::from_utf8_lossy(&rendered.stderr));
@@ -158,7 +158,7 @@ fn the_command_line_lists_generates_and_renders() {
     let reader = png::Decoder::new(std::io::Cursor::new(&png)).read_info().unwrap();
     assert_eq!(reader.info().size(), (600, 600));
 
-    let failed = trainer(&["maps", "render", "tm9", "-o", png_path.to_str().unwrap()]);
+    let failed = trainer(&["maps", "render", "--map", "tm9", "-o", png_path.to_str().unwrap()]);
     assert!(!failed.status.success());
     assert!(String::from_utf8_lossy(&failed.stderr).contains("tm9"));
 }
@@ -167,7 +167,9 @@ fn the_command_line_lists_generates_and_renders() {
 fn rl_resume_rejects_the_settings_it_would_ignore() {
     let dir = temp_dir("resume-flags");
     let out = dir.join("run");
-    for flag in [&["--maps", "simple"][..], &["--seed", "3"], &["--v2r"], &["--init", "x.postcard"]] {
+    for flag in
+        [&["--maps", "simple"][..], &["--seed", "3"], &["--architecture", "v2r"], &["--init", "x.postcard"]]
+    {
         let args = [&["rl", "--out", out.to_str().unwrap(), "--resume"][..], flag].concat();
         let run = trainer(&args);
         assert!(!run.status.success());
@@ -192,4 +194,45 @@ fn export_of_a_checkpoint_names_the_model_after_its_run() {
     assert!(named.status.success());
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(policy_core::weights::Model::from_bytes(&bytes).unwrap().header().provenance.model, "mine");
+}
+
+/// Every subcommand path of a binary, read from its `--help` ("Commands:" sections).
+fn subcommands(binary: &str, prefix: &[String]) -> Vec<Vec<String>> {
+    let args: Vec<&str> = prefix.iter().map(String::as_str).chain(["--help"]).collect();
+    let help = String::from_utf8(Command::new(binary).args(&args).output().unwrap().stdout).unwrap();
+    let mut found = vec![prefix.to_vec()];
+    let commands = help.split("Commands:").nth(1).map(|s| s.split("\n\n").next().unwrap_or(""));
+    for line in commands.unwrap_or("").lines() {
+        let Some(name) = line.split_whitespace().next() else { continue };
+        if name != "help" && line.starts_with("  ") && !line.starts_with("   ") {
+            let mut path = prefix.to_vec();
+            path.push(name.to_string());
+            found.extend(subcommands(binary, &path));
+        }
+    }
+    found
+}
+
+/// The names one concept had in different commands before they were made one (issue 13): the
+/// policy file is `--policy`, one map `--map` and several `--maps`, the network
+/// `--architecture`, gradient steps `--il-steps`, environment steps `--steps-per-iteration`.
+const RETIRED_FLAGS: [&str; 7] =
+    ["--weights", "--f32-weights", "--candidate", "--v2r", "--relu", "--observation ", "--steps "];
+
+#[test]
+fn one_name_per_concept_and_every_output_is_dash_o() {
+    let binary = env!("CARGO_BIN_EXE_trainer");
+    let paths = subcommands(binary, &[]);
+    assert!(paths.len() > 20, "{paths:?}");
+    for path in paths {
+        let args: Vec<&str> = path.iter().map(String::as_str).chain(["--help"]).collect();
+        let help = String::from_utf8(trainer(&args).stdout).unwrap();
+        for flag in RETIRED_FLAGS {
+            assert!(!help.contains(flag), "trainer {}: {flag}", path.join(" "));
+        }
+        if help.contains("--out <") {
+            assert!(help.contains("-o, --out <"), "trainer {}: --out without -o", path.join(" "));
+        }
+        assert!(!help.contains("Arguments:\n  <MAP"), "trainer {}: a positional map", path.join(" "));
+    }
 }

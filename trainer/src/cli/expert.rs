@@ -1,11 +1,11 @@
 //! `trainer expert-eval` and `trainer demos`.
 
+use super::args::Architecture;
 use crate::demos::record;
 use crate::expert::Expert;
 use navsim::maps::resolve_world;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
-use policy_core::obs::ObsConfig;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -82,23 +82,23 @@ pub fn expert_eval(args: &ExpertEvalArgs) -> Result<(), Box<dyn std::error::Erro
 #[derive(clap::Args)]
 pub struct DemosArgs {
     /// A recipe of the paper: s10, s1000 (on simple), c1000 (on complex), 123_1500 (on tm1,
-    /// tm2, tm3). Sets --map and --trajectories.
-    #[arg(long, conflicts_with_all = ["map", "trajectories"])]
+    /// tm2, tm3). Sets --maps and --trajectories.
+    #[arg(long, conflicts_with_all = ["maps", "trajectories"])]
     pub recipe: Option<String>,
     /// Maps (built-in names or YAML files), comma-separated; each episode picks one uniformly.
     #[arg(long, value_delimiter = ',')]
-    pub map: Vec<String>,
+    pub maps: Vec<String>,
     /// Successful expert trajectories to record.
     #[arg(long)]
     pub trajectories: Option<usize>,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Record the V2R-style observation (10 laser sectors) instead of the paper's 36.
-    #[arg(long)]
-    pub v2r: bool,
+    /// The observation to record: the paper's 36 sectors or the V2R-style 10.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub architecture: Architecture,
     /// Output dataset file.
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
 }
 
@@ -113,15 +113,15 @@ pub fn demos(args: &DemosArgs) -> Result<(), Box<dyn std::error::Error>> {
             (maps.iter().map(|m| m.to_string()).collect(), *n)
         }
         None => {
-            let n = args.trajectories.ok_or("give --recipe, or --map and --trajectories")?;
-            if args.map.is_empty() {
-                return Err("give --recipe, or --map and --trajectories".into());
+            let n = args.trajectories.ok_or("give --recipe, or --maps and --trajectories")?;
+            if args.maps.is_empty() {
+                return Err("give --recipe, or --maps and --trajectories".into());
             }
-            (args.map.clone(), n)
+            (args.maps.clone(), n)
         }
     };
     let worlds: Vec<World> = maps.iter().map(|m| resolve_world(m)).collect::<Result<_, _>>()?;
-    let observation = if args.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
+    let observation = args.architecture.observation();
     let (data, failed) = record(Arc::new(worlds), observation, trajectories, args.seed, false)?;
     data.save(&args.out)?;
     eprintln!(

@@ -1,13 +1,13 @@
 //! `trainer export`: write a weights file.
 
+use super::args::Architecture;
 use crate::export::{ExportSpec, SEED_RL_ACTIONS, current_commit, export};
 use crate::params::MlpParams;
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
 use clap::ValueEnum;
 use navsim::files::write_atomically;
-use policy_core::obs::ObsConfig;
-use policy_core::weights::{ACTIONS, Activation, NumericKind, Provenance};
+use policy_core::weights::{ACTIONS, NumericKind, Provenance};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -16,14 +16,6 @@ pub enum Numeric {
     F32,
     /// Per-channel symmetric int8 weights, int32 biases.
     Int8,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Observation {
-    /// 36 sectors of 5 deg over the frontal 180 deg (the paper).
-    Paper,
-    /// 10 sectors of 18 deg (the V2R-style variant of the seed's `tai` architecture).
-    V2r,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -41,15 +33,15 @@ pub struct ExportArgs {
     pub init: Option<Init>,
     /// Export the policy of this checkpoint (`trainer rl`'s `RUN/checkpoint.bin`); int8 is
     /// calibrated on observations the policy meets in the simulator. --hidden,
-    /// --observation and --seed then come from the checkpoint.
+    /// --architecture and --seed then come from the checkpoint.
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
     /// Hidden layer widths, comma-separated (the paper's network: 1000,300,100).
     #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
     pub hidden: Vec<usize>,
-    /// Observation pipeline: paper (36 sectors + target = 38 inputs) or v2r (10 sectors + target).
+    /// The network's observation and hidden activation (--init he).
     #[arg(long, value_enum, default_value = "paper")]
-    pub observation: Observation,
+    pub architecture: Architecture,
     /// Seed of the initialisation.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -66,7 +58,7 @@ pub struct ExportArgs {
     #[arg(long)]
     pub git_commit: Option<String>,
     /// Output file.
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
 }
 
@@ -99,10 +91,11 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("wrote {} ({} bytes, iteration {})", args.out.display(), file.len(), c.iteration);
         return Ok(());
     };
-    let observation = match (init, args.observation) {
-        (Init::Homing, _) | (_, Observation::Paper) => ObsConfig::PAPER,
-        (_, Observation::V2r) => ObsConfig::V2R,
+    let architecture = match init {
+        Init::Homing => Architecture::Paper,
+        Init::He => args.architecture,
     };
+    let observation = architecture.observation();
     let name = args.name.clone().unwrap_or_else(|| match init {
         Init::He => "example-random".to_string(),
         Init::Homing => "homing-baseline".to_string(),
@@ -118,7 +111,7 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
     };
     let spec = ExportSpec {
         numeric,
-        hidden_activation: Activation::Tanh,
+        hidden_activation: architecture.file_activation(),
         observation,
         actions: SEED_RL_ACTIONS,
         provenance: Provenance {

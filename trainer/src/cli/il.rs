@@ -1,7 +1,9 @@
 //! `trainer il`: behaviour cloning on a demonstrations file, exported as an f32 weights file.
 
+use super::args::Architecture;
 use crate::demos::Demonstrations;
 use crate::il::{BcConfig, clone_to_weights};
+use crate::nn::Activation;
 use navsim::files::write_atomically;
 use std::path::PathBuf;
 
@@ -12,14 +14,14 @@ pub struct IlArgs {
     #[arg(long)]
     pub demos: PathBuf,
     /// Output weights file (f32; `trainer eval`, `firmware-sim run` and the firmware read it).
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
     /// Hidden layer widths (the paper's 1000,300,100).
     #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
     pub hidden: Vec<usize>,
-    /// Optimisation steps (the seed ran about 100,000).
+    /// Gradient steps (the seed ran about 100,000).
     #[arg(long, default_value_t = BcConfig::default().steps)]
-    pub steps: usize,
+    pub il_steps: usize,
     /// Adam learning rate (seed: 1e-4).
     #[arg(long, default_value_t = BcConfig::default().learning_rate)]
     pub learning_rate: f32,
@@ -32,9 +34,10 @@ pub struct IlArgs {
     /// Validation every N steps.
     #[arg(long, default_value_t = BcConfig::default().log_every)]
     pub log_every: usize,
-    /// ReLU hidden layers (the V2R-style trunk, with --hidden 512,512,512) instead of tanh.
-    #[arg(long)]
-    pub relu: bool,
+    /// The network: the paper's (tanh) or the V2R-style variant (ReLU; the seed's trunk is
+    /// --hidden 512,512,512). Its observation must be the demonstrations'.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub architecture: Architecture,
     /// Seed of the initialisation, split, batches and dropout.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -58,7 +61,7 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
     let config = BcConfig {
         learning_rate: args.learning_rate,
         batch: args.batch,
-        steps: args.steps,
+        steps: args.il_steps,
         keep_probability: args.keep,
         log_every: args.log_every,
         seed: args.seed,
@@ -70,12 +73,24 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
     let recipe = format!(
         "il demos={} steps={} lr={} batch={} keep={}",
         args.demos.display(),
-        args.steps,
+        args.il_steps,
         args.learning_rate,
         args.batch,
         args.keep
     );
-    let (file, log) = clone_to_weights(&data, &args.hidden, args.relu, config, &name, &recipe)?;
+    if data.observation != args.architecture.observation() {
+        return Err(format!(
+            "{} holds observations of {} sectors, the {:?} architecture takes {}: record them with \
+             `trainer demos --architecture` of the same name",
+            args.demos.display(),
+            data.observation.sectors,
+            args.architecture,
+            args.architecture.observation().sectors
+        )
+        .into());
+    }
+    let relu = args.architecture.hidden_activation() == Activation::Relu;
+    let (file, log) = clone_to_weights(&data, &args.hidden, relu, config, &name, &recipe)?;
     if let Some(last) = log.last() {
         eprintln!(
             "after {} steps: train L1 {:.4}, validation L1 {:.4}",

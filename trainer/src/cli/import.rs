@@ -17,7 +17,7 @@ pub struct ImportArgs {
     #[arg(long)]
     pub il_graph: Option<PathBuf>,
     /// The weights file to write.
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
     /// Model name in the file's provenance (default: the source file's name).
     #[arg(long)]

@@ -19,7 +19,7 @@ pub enum MapsCommand {
     #[command(hide = true)]
     BuildBuiltin {
         /// Output folder (the repository's `maps/`).
-        #[arg(long)]
+        #[arg(long, short)]
         out: PathBuf,
     },
 }
@@ -28,6 +28,7 @@ pub enum MapsCommand {
 #[derive(clap::Args)]
 pub struct RenderArgs {
     /// The map: a built-in name or a map_server YAML file.
+    #[arg(long)]
     map: String,
     /// Output PNG file.
     #[arg(short, long)]
@@ -62,7 +63,7 @@ pub struct GenerateArgs {
     #[arg(long, default_value_t = 1)]
     count: u64,
     /// Output folder; maps are written as `<family>-<seed>.yaml` and `.pgm`.
-    #[arg(long)]
+    #[arg(long, short)]
     out: PathBuf,
 }
 

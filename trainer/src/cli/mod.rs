@@ -1,5 +1,6 @@
 //! The `trainer` subcommands: argument definitions (clap) and what they run.
 
+pub mod args;
 pub mod eval;
 pub mod expert;
 pub mod export;

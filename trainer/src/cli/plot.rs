@@ -25,7 +25,7 @@ pub struct CurvesArgs {
     #[arg(long, default_value_t = DEFAULT_WINDOW)]
     pub window: usize,
     /// Output PNG [default: RUN/curves.png with one run; required with several].
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
 
@@ -36,7 +36,7 @@ pub struct EvalArgs {
     #[arg(required = true)]
     pub results: Vec<PathBuf>,
     /// Output PNG [default: the first report with the extension .png].
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
 

@@ -10,7 +10,7 @@ pub struct ReproductionArgs {
     #[arg(long, default_value = "results/reproduction")]
     pub runs: PathBuf,
     /// Where reproduction.json, reproduction-table.md and reproduction-curves.png go.
-    #[arg(long, default_value = "results")]
+    #[arg(long, short, default_value = "results")]
     pub out: PathBuf,
 }
 

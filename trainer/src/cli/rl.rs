@@ -1,5 +1,6 @@
 //! `trainer rl`: policy optimisation with CPO or TRPO, from scratch or from an IL policy.
 
+use super::args::Architecture;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
 use crate::rl::run::{Progress, Run};
 use clap::ValueEnum;
@@ -34,14 +35,14 @@ const RESUME_IGNORES: [&str; 14] = [
     "algo",
     "reward",
     "maps",
-    "steps",
+    "steps_per_iteration",
     "environments",
     "cost_limit",
     "collision_penalty",
     "max_kl",
     "fisher_subsample",
     "hidden",
-    "v2r",
+    "architecture",
     "seed",
     "checkpoint_every",
 ];
@@ -49,7 +50,7 @@ const RESUME_IGNORES: [&str; 14] = [
 #[derive(clap::Args)]
 pub struct RlArgs {
     /// Run folder: config.json, metrics.csv, checkpoint.bin.
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
     /// Continue the run in --out from its checkpoint (its settings are kept; --iterations may
     /// extend it).
@@ -73,7 +74,7 @@ pub struct RlArgs {
     pub iterations: usize,
     /// Environment steps per iteration (seed: 60000).
     #[arg(long, default_value_t = RlConfig::default().steps_per_iteration)]
-    pub steps: usize,
+    pub steps_per_iteration: usize,
     /// Environments stepped together.
     #[arg(long, default_value_t = RlConfig::default().environments)]
     pub environments: usize,
@@ -92,9 +93,10 @@ pub struct RlArgs {
     /// Hidden widths of the policy and value networks.
     #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
     pub hidden: Vec<usize>,
-    /// The V2R-style architecture: 10 laser sectors, ReLU hidden layers (use --hidden 512,512,512).
-    #[arg(long)]
-    pub v2r: bool,
+    /// The network: the paper's, or the V2R-style variant (10 laser sectors, ReLU hidden layers;
+    /// the seed's trunk is --hidden 512,512,512).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub architecture: Architecture,
     /// Seed of the initialisation, the episodes and the action noise.
     #[arg(long, default_value_t = RlConfig::default().seed)]
     pub seed: u64,
@@ -119,13 +121,13 @@ impl RlArgs {
             collision_penalty: self.collision_penalty,
             maps: self.maps.clone(),
             iterations: self.iterations,
-            steps_per_iteration: self.steps,
+            steps_per_iteration: self.steps_per_iteration,
             environments: self.environments,
             cost_limit: self.cost_limit,
             max_kl: self.max_kl,
             fisher_subsample: self.fisher_subsample,
             hidden: self.hidden.clone(),
-            v2r: self.v2r,
+            v2r: self.architecture == Architecture::V2r,
             seed: self.seed,
             checkpoint_every: self.checkpoint_every,
             ..RlConfig::default()

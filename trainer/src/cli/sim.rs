@@ -4,6 +4,7 @@ use crate::bench::{bench_learn, bench_sim};
 use crate::rl::config::RlConfig;
 use navsim::maps::resolve_world;
 use navsim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, building_pairs, generate, to_json_lines};
+use navsim::sim::env::target_in_robot_frame;
 use navsim::sim::raycast::LaserSpec;
 use std::path::PathBuf;
 
@@ -14,31 +15,46 @@ pub struct ScanArgs {
     #[arg(long)]
     pub map: String,
     /// Robot centre pose in the map frame: X,Y,THETA (metres, metres, radians).
-    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_numbers::<3>, allow_hyphen_values = true)]
     pub pose: [f64; 3],
+    /// Target in the map frame: X,Y (metres). The line printed is then a request
+    /// `firmware-sim infer` reads: the target relative to the robot, x forward, y left.
+    #[arg(long, value_parser = parse_numbers::<2>, allow_hyphen_values = true)]
+    pub target: Option<[f64; 2]>,
 }
 
-/// Parses "X,Y,THETA" into three finite numbers.
-fn parse_pose(text: &str) -> Result<[f64; 3], String> {
+/// Parses N comma-separated finite numbers ("X,Y,THETA" for a pose, "X,Y" for a point).
+fn parse_numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
     let values: Vec<f64> = text
         .split(',')
         .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
         .collect::<Result<_, _>>()?;
-    match values[..] {
-        [x, y, theta] if values.iter().all(|v| v.is_finite()) => Ok([x, y, theta]),
-        [_, _, _] => Err("the pose must be finite".into()),
-        _ => Err(format!("expected X,Y,THETA, got {} values", values.len())),
-    }
+    let count = values.len();
+    let values: [f64; N] =
+        values.try_into().map_err(|_| format!("expected {N} comma-separated numbers, got {count}"))?;
+    if values.iter().all(|v| v.is_finite()) { Ok(values) } else { Err("the numbers must be finite".into()) }
 }
 
-/// Prints `{"ranges": [...]}` for the UTM-30LX at the pose.
+/// Prints `{"scan": [...]}` for the UTM-30LX at the pose, with `"target": [x, y]` in the
+/// robot frame when a target is given: one request line of `firmware-sim infer`.
 pub fn scan(args: &ScanArgs) -> Result<(), Box<dyn std::error::Error>> {
+    println!("{}", scan_request(args)?);
+    Ok(())
+}
+
+/// The line [`scan`] prints.
+pub fn scan_request(args: &ScanArgs) -> Result<serde_json::Value, navsim::maps::MapError> {
     let world = resolve_world(&args.map)?;
     let laser = LaserSpec::UTM30LX;
     let mut ranges = vec![0.0f32; laser.beams];
     laser.scan(world.caster(), args.pose, &mut ranges);
-    println!("{}", serde_json::json!({ "ranges": ranges }));
-    Ok(())
+    Ok(match args.target {
+        Some(target) => {
+            let relative = target_in_robot_frame(args.pose, target);
+            serde_json::json!({ "scan": ranges, "target": [relative.x, relative.y] })
+        }
+        None => serde_json::json!({ "scan": ranges }),
+    })
 }
 
 /// `trainer bench ...`.
@@ -64,7 +80,7 @@ pub enum BenchCommand {
     Learn {
         /// Environment steps of the iteration (seed: 60000).
         #[arg(long, default_value_t = RlConfig::default().steps_per_iteration)]
-        steps: usize,
+        steps_per_iteration: usize,
         /// Fisher-vector products on every k-th sample.
         #[arg(long, default_value_t = RlConfig::default().fisher_subsample)]
         fisher_subsample: usize,
@@ -85,12 +101,15 @@ pub enum BenchCommand {
 pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
     let (map, seconds, json) = match command {
         BenchCommand::Sim { map, seconds, json } => (map, seconds, json),
-        BenchCommand::Learn { steps, fisher_subsample, iterations, bc_steps, json } => {
-            if *steps == 0 || *iterations == 0 || *bc_steps == 0 {
-                return Err("bench learn: --steps, --iterations and --bc-steps must be at least 1".into());
+        BenchCommand::Learn { steps_per_iteration, fisher_subsample, iterations, bc_steps, json } => {
+            if *steps_per_iteration == 0 || *iterations == 0 || *bc_steps == 0 {
+                return Err(
+                    "bench learn: --steps-per-iteration, --iterations and --bc-steps must be at least 1"
+                        .into(),
+                );
             }
             let config = RlConfig {
-                steps_per_iteration: *steps,
+                steps_per_iteration: *steps_per_iteration,
                 fisher_subsample: *fisher_subsample,
                 ..RlConfig::default()
             };
@@ -169,7 +188,7 @@ pub struct PairsArgs {
     #[arg(long, value_enum, default_value = "uniform")]
     pub rule: PairRule,
     /// Output file (JSON lines {"start": [x, y, theta], "target": [x, y]}).
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
 }
 

@@ -27,7 +27,7 @@ pub struct StudyArgs {
     pub safety_field: bool,
     /// Output folder: study.json, study.md, and for each class met CLASS.png (its first
     /// example drawn on its map) and CLASS.jsonl (that episode).
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
 }
 

@@ -61,7 +61,7 @@ pub struct PlanArgs {
     pub iterations: usize,
     /// Environment steps per RL iteration.
     #[arg(long, default_value_t = Budget::default().steps_per_iteration)]
-    pub steps: usize,
+    pub steps_per_iteration: usize,
     /// Behaviour-cloning steps.
     #[arg(long, default_value_t = Budget::default().il_steps)]
     pub il_steps: usize,
@@ -69,7 +69,7 @@ pub struct PlanArgs {
     #[arg(long = "set", value_name = "KEY=V1,V2")]
     pub settings: Vec<String>,
     /// The sweep folder to create (on a filesystem every node sees).
-    #[arg(long)]
+    #[arg(long, short)]
     pub out: PathBuf,
     /// Cores per task.
     #[arg(long, default_value_t = 2)]
@@ -150,12 +150,15 @@ pub fn run(command: &SweepCommand) -> Result<(), Box<dyn std::error::Error>> {
                 budget: SweepBudget {
                     il_steps: args.il_steps,
                     iterations: args.iterations,
-                    steps: args.steps,
+                    steps: args.steps_per_iteration,
                 },
                 resources: Resources {
                     cpus_per_task: args.cpus_per_task,
                     mem: args.mem.clone(),
-                    time: args.time.clone().unwrap_or_else(|| default_time(args.iterations, args.steps)),
+                    time: args
+                        .time
+                        .clone()
+                        .unwrap_or_else(|| default_time(args.iterations, args.steps_per_iteration)),
                     max_running: args.max_running,
                     grace_seconds: args.grace_seconds,
                     partition: args.partition.clone(),

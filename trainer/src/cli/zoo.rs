@@ -16,7 +16,7 @@ pub struct ZooArgs {
     pub list: bool,
     /// Folder of the model: demos.rids, il.postcard, rl/, policy-f32.postcard. An existing
     /// folder is resumed.
-    #[arg(long, required_unless_present = "list")]
+    #[arg(long, short, required_unless_present = "list")]
     pub out: Option<PathBuf>,
     /// Behaviour-cloning steps (seed: about 100,000).
     #[arg(long, default_value_t = Budget::default().il_steps)]
@@ -26,7 +26,7 @@ pub struct ZooArgs {
     pub iterations: usize,
     /// Environment steps per RL iteration (seed: 60000).
     #[arg(long, default_value_t = Budget::default().steps_per_iteration)]
-    pub steps: usize,
+    pub steps_per_iteration: usize,
     /// Seed of every stage.
     #[arg(long, default_value_t = Budget::default().seed)]
     pub seed: u64,
@@ -65,7 +65,7 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
     let budget = Budget {
         il_steps: args.il_steps,
         iterations: args.iterations,
-        steps_per_iteration: args.steps,
+        steps_per_iteration: args.steps_per_iteration,
         seed: args.seed,
     };
     // Ctrl-C or SIGTERM: RL checkpoints after its current iteration; the same command resumes.

@@ -54,7 +54,10 @@ impl fmt::Display for SettingError {
                 write!(f, "unknown setting `{key}`; the settings are {}", known.join(", "))
             }
             SettingError::BudgetField(key) => {
-                write!(f, "`{key}` is set by its own flag (--iterations, --steps, --seed), not --set")
+                write!(
+                    f,
+                    "`{key}` is set by its own flag (--iterations, --steps-per-iteration, --seed), not --set"
+                )
             }
             SettingError::BadValue { key, value, message } => write!(f, "setting {key}={value}: {message}"),
         }

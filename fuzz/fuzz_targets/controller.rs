@@ -8,7 +8,9 @@ use policy_core::Policy;
 use controller::{Controller, State};
 use kobuki_protocol::BaseControl;
 
-static WEIGHTS: &[u8] = include_bytes!("../../weights/example-random-int8.postcard");
+// A 38-8-6-2 int8 network (`trainer export --init he --hidden 8,6 --seed 7 --numeric int8`):
+// the controller logic is what is fuzzed, and a small network keeps each run fast.
+static WEIGHTS: &[u8] = include_bytes!("../weights/tiny-int8.postcard");
 
 fuzz_target!(|data: &[u8]| {
     let Ok(policy) = Policy::from_bytes(WEIGHTS) else { return };

@@ -7,13 +7,21 @@ use std::path::Path;
 /// Writes `bytes` to a temporary file of a unique name in `path`'s folder, syncs it, renames
 /// it over `path` (`tempfile`'s `persist`), then syncs the folder so that the rename itself
 /// survives a power cut. A killed process leaves the old file or the new one, never a mix, and
-/// two writers of the same path never share a temporary file.
+/// two writers of the same path never share a temporary file. The file gets the permissions
+/// `std::fs::File::create` would give it (0666 less the umask on Unix), not the temporary
+/// file's private 0600.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let mut file = tempfile::NamedTempFile::new_in(folder)?;
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut file = builder.tempfile_in(folder)?;
     file.write_all(bytes)?;
     file.as_file().sync_all()?;
     file.persist(path).map_err(|e| e.error)?;
@@ -39,5 +47,18 @@ mod tests {
         assert_eq!(names, ["out.json"]);
         let missing = dir.path().join("no/such/folder/out.json");
         assert!(write_atomically(&missing, b"x").is_err(), "a missing folder is an error");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn the_file_has_the_permissions_a_plain_create_gives() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, b"x").unwrap();
+        let atomic = dir.path().join("atomic");
+        write_atomically(&atomic, b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&atomic), mode(&plain));
     }
 }

@@ -2,7 +2,7 @@
 //! drive through, and the same map for the same seed.
 
 use navsim::maps::connectivity::free_space;
-use navsim::maps::generate::{Family, generate};
+use navsim::maps::generate::{Family, family_of, generate};
 use navsim::sim::Cell;
 use navsim::sim::robot::RADIUS;
 
@@ -31,4 +31,14 @@ fn building_maps_are_slam_like_connected_and_deterministic() {
         }
         assert_ne!(generate(family, 1).grid, generate(family, 2).grid, "{family:?}: seeds differ");
     }
+}
+
+#[test]
+fn a_generated_map_is_named_after_its_family() {
+    for family in Family::ALL {
+        let map = generate(family, 9001);
+        assert_eq!(family_of(&map.name), family.name());
+    }
+    assert_eq!(family_of("maze"), "maze");
+    assert_eq!(family_of("my-office"), "my-office");
 }

@@ -41,7 +41,9 @@ pub struct EvalResult {
     pub safety_interventions: usize,
 }
 
-/// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`.
+/// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`, and `"families": {"NAME":
+/// R, ...}` when generated maps of one family were evaluated together (e.g. `--maps
+/// validation`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
     /// All maps together.
@@ -49,6 +51,10 @@ pub struct EvalReport {
     /// Per map.
     #[serde(default)]
     pub maps: BTreeMap<String, EvalResult>,
+    /// Per family of generated maps ([`navsim::maps::generate::family_of`]), for the families
+    /// of more than one map.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub families: BTreeMap<String, EvalResult>,
 }
 
 /// One evaluated episode.

@@ -19,6 +19,7 @@
 use crate::eval::{EpisodeRun, run_policy};
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
+use navsim::maps::generate::family_of;
 use navsim::pairs::Pair;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
@@ -191,14 +192,6 @@ pub struct Study {
     pub examples: BTreeMap<Failure, Example>,
 }
 
-/// A map's family: the name before `-SEED` for a generated map, else the name itself.
-pub fn family_of(map: &str) -> &str {
-    match map.rsplit_once('-') {
-        Some((family, seed)) if seed.parse::<u64>().is_ok() => family,
-        _ => map,
-    }
-}
-
 /// Runs `policy` on every map's pairs under `config` (through `safety_field` when given) and
 /// classifies each failure.
 pub fn study(
@@ -320,7 +313,5 @@ mod tests {
             ..stuck.clone()
         };
         assert_eq!(classify(&w, &moving), Some(Failure::Wandering));
-        assert_eq!(family_of("house-9001"), "house");
-        assert_eq!(family_of("maze"), "maze");
     }
 }

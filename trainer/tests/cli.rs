@@ -122,6 +122,32 @@ fn eval_on_a_map_without_free_space_or_an_unknown_family_names_what_was_given() 
 }
 
 #[test]
+fn eval_sums_generated_maps_by_family() {
+    let policy = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/default-int8.postcard");
+    let out = trainer(&[
+        "eval",
+        "--policy",
+        policy,
+        "--maps",
+        "house-9001,house-9002,maze",
+        "--episodes",
+        "2",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let families = report["families"].as_object().unwrap();
+    assert_eq!(families.keys().collect::<Vec<_>>(), ["house"], "a family of one map is its map");
+    let house = &families["house"];
+    assert_eq!(house["episodes"], 4);
+    for outcome in ["success", "timeout", "crash"] {
+        let per_map: f64 =
+            ["house-9001", "house-9002"].iter().map(|m| report["maps"][m][outcome].as_f64().unwrap()).sum();
+        assert!((house[outcome].as_f64().unwrap() - per_map / 2.0).abs() < 1e-12, "{outcome}");
+    }
+}
+
+#[test]
 fn the_command_line_lists_generates_and_renders() {
     let list = trainer(&["maps", "list"]);
     assert!(list.status.success());

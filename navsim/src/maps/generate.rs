@@ -105,6 +105,15 @@ pub fn generate(family: Family, seed: u64) -> Map {
     Map::from_grid(format!("{}-{seed}", family.name()), grid)
 }
 
+/// A map's family from its name: the name before `-SEED` for a generated map (as [`generate`]
+/// names them), else the name itself.
+pub fn family_of(map: &str) -> &str {
+    match map.rsplit_once('-') {
+        Some((family, seed)) if seed.parse::<u64>().is_ok() => family,
+        _ => map,
+    }
+}
+
 /// Tries `attempts` random shapes from `make`, keeping those the placer accepts.
 fn scatter(
     placer: &mut Placer,

@@ -4,6 +4,7 @@ use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
 use navsim::maps::episodes::to_json_lines;
+use navsim::maps::generate::family_of;
 use navsim::maps::resolve_world;
 use navsim::pairs::{self, EVALUATION_PAIRS};
 use navsim::sim::LaserSpec;
@@ -11,6 +12,7 @@ use navsim::sim::env::EpisodeConfig;
 use navsim::sim::robot::Integrator;
 use policy_core::Policy;
 use policy_core::weights::NumericKind;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// `trainer eval`.
@@ -120,6 +122,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
     let mut report = EvalReport::default();
     let mut all: Vec<Evaluated> = Vec::new();
+    let mut families: BTreeMap<&str, (usize, Vec<Evaluated>)> = BTreeMap::new();
     for name in &maps {
         let world = resolve_world(name)?;
         // Name the map as it was given (a file's path), whatever went wrong with its pairs.
@@ -129,9 +132,17 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         let episodes =
             evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, field.as_ref());
         report.maps.insert(name.clone(), summarise(&episodes));
+        let family = families.entry(family_of(name)).or_default();
+        family.0 += 1;
+        family.1.extend(episodes.iter().cloned());
         all.extend(episodes);
     }
     report.overall = summarise(&all);
+    for (family, (map_count, episodes)) in families {
+        if map_count > 1 {
+            report.families.insert(family.to_string(), summarise(&episodes));
+        }
+    }
     if let Some(path) = &args.trajectories {
         let traces: Vec<_> = all.iter().map(|e| e.trace.clone()).collect();
         navsim::files::write_atomically(path, to_json_lines(&traces).as_bytes())
@@ -141,7 +152,8 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
-        for (name, r) in report.maps.iter().chain([(&"overall".to_string(), &report.overall)]) {
+        let overall = ("overall".to_string(), report.overall.clone());
+        for (name, r) in report.maps.iter().chain(&report.families).chain([(&overall.0, &overall.1)]) {
             println!(
                 "{name:>14}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}",
                 r.episodes,

@@ -187,7 +187,7 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
                 lambda_t: None,
                 safety_interventions: 0,
             };
-            (g.group.clone(), EvalReport { overall: mean, maps: BTreeMap::new() })
+            (g.group.clone(), EvalReport { overall: mean, maps: BTreeMap::new(), families: BTreeMap::new() })
         })
         .collect();
     if !bars.is_empty() {

@@ -140,11 +140,11 @@ fn stage_episodes_replay_step_by_step_and_end_as_in_stage() {
 }
 
 #[test]
-fn the_default_policy_commands_what_it_commanded_in_stage() {
-    // Recorded with weights/default-f32.postcard (c1000+CPO, 450 iterations); a new default
-    // needs a new recording (tools/stage-reference/README.md).
+fn the_c1000_cpo_policy_commands_what_it_commanded_in_stage() {
+    // Recorded with weights/c1000+CPO-f32.postcard (c1000+CPO, 450 iterations; the default
+    // until c1000+CPO_buildings); another policy needs its own recording (tools/stage-reference/README.md).
     let bytes =
-        std::fs::read(format!("{}/../weights/default-f32.postcard", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        std::fs::read(format!("{}/../weights/c1000+CPO-f32.postcard", env!("CARGO_MANIFEST_DIR"))).unwrap();
     let policy = policy_core::Policy::from_bytes(&bytes).unwrap();
     let provenance = policy.model().header().provenance;
     assert_eq!((provenance.model, provenance.iterations), ("c1000+CPO", 450), "re-record the Stage episode");

@@ -19,6 +19,8 @@ fn single_byte_corruptions_of_shipped_files_are_rejected() {
         "example-random-int8.postcard",
         "default-f32.postcard",
         "default-int8.postcard",
+        "c1000+CPO-f32.postcard",
+        "c1000+CPO-int8.postcard",
     ] {
         let file = read(name);
         let original = Model::from_bytes(&file).unwrap();
@@ -67,27 +69,34 @@ fn shipped_files_describe_the_paper_network() {
     }
 }
 
+/// The two trained policies shipped: the default (the building recipe) and the paper's
+/// c1000+CPO at 450 iterations, each as f32 and int8 exports of one checkpoint.
 #[test]
-fn the_default_policy_is_the_trained_c1000_cpo_network_with_the_il_action_ranges() {
-    let (f32_file, int8_file) = (read("default-f32.postcard"), read("default-int8.postcard"));
-    let (f, q) = (Model::from_bytes(&f32_file).unwrap(), Model::from_bytes(&int8_file).unwrap());
-    for (model, numeric) in [(&f, policy_core::NumericKind::F32), (&q, policy_core::NumericKind::Int8)] {
-        let h = model.header();
-        assert_eq!(h.numeric, numeric);
-        assert_eq!(h.layer_sizes.as_slice(), &[38, 1000, 300, 100, 2]);
-        assert_eq!(h.observation, policy_core::ObsConfig::PAPER);
-        assert_eq!(h.actions, trainer::il::IL_ACTIONS, "RL from IL keeps the IL ranges");
-        assert_eq!(h.provenance.model, "c1000+CPO");
-        assert!(h.provenance.recipe.contains("Cpo") && h.provenance.recipe.contains("il.postcard"));
-        assert!(h.provenance.iterations > 0);
-        assert_eq!(h.provenance.git_commit.len(), 40, "{}", h.provenance.git_commit);
+fn the_shipped_policies_are_trained_paper_networks_with_the_il_action_ranges() {
+    for (prefix, model_name, iterations) in
+        [("default", "c1000+CPO_buildings", 1000), ("c1000+CPO", "c1000+CPO", 450)]
+    {
+        let f32_file = read(&format!("{prefix}-f32.postcard"));
+        let int8_file = read(&format!("{prefix}-int8.postcard"));
+        let (f, q) = (Model::from_bytes(&f32_file).unwrap(), Model::from_bytes(&int8_file).unwrap());
+        for (model, numeric) in [(&f, policy_core::NumericKind::F32), (&q, policy_core::NumericKind::Int8)] {
+            let h = model.header();
+            assert_eq!(h.numeric, numeric);
+            assert_eq!(h.layer_sizes.as_slice(), &[38, 1000, 300, 100, 2]);
+            assert_eq!(h.observation, policy_core::ObsConfig::PAPER);
+            assert_eq!(h.actions, trainer::il::IL_ACTIONS, "RL from IL keeps the IL ranges");
+            assert_eq!(h.provenance.model, model_name);
+            assert!(h.provenance.recipe.contains("Cpo") && h.provenance.recipe.contains("il.postcard"));
+            assert_eq!(h.provenance.iterations, iterations);
+            assert_eq!(h.provenance.git_commit.len(), 40, "{}", h.provenance.git_commit);
+        }
+        assert_eq!(f.header().provenance, q.header().provenance, "{prefix}: both exports of one checkpoint");
     }
-    assert_eq!(f.header().provenance, q.header().provenance, "both exports of the same checkpoint");
 }
 
 /// The evaluation the shipped default's claims rest on (weights/MANIFEST.md): `trainer eval`
 /// of `default-int8.postcard` on all 100 fixed pairs of maze and clutter.
-const DEFAULT_EVALUATION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/eval-int8.json");
+const DEFAULT_EVALUATION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO_buildings/eval-int8.json");
 
 /// Bounds that episodes drawn from maps with outcome rates `rates` (one per map, `per_map`
 /// episodes each) stay within with 99.7% probability: mean -/+ 3 binomial standard

@@ -4,12 +4,17 @@
 //! - [`synthetic`]: random rooms with walls, boxes and pillars, ray-cast analytically, as
 //!   realistic observations for checking the int8 path until the simulator records real ones;
 //! - [`compare`]: the accuracy of one weights file against another on such observations;
-//! - [`pil`]: the Cortex-M4F image run in QEMU (processor-in-the-loop), against its budgets.
+//! - [`pil`]: the Cortex-M4F image run in QEMU (processor-in-the-loop), against its budgets;
+//! - [`sil`]: the controller against a virtual Kobuki and Hokuyo (software-in-the-loop), in
+//!   simulated time or, on pseudo-terminals, in real time;
+//! - [`serial`] and [`drive`]: the controller against a real TurtleBot2's serial ports.
 
 pub mod can_bridge;
 pub mod compare;
+pub mod drive;
 pub mod infer;
 pub mod pil;
+pub mod serial;
 pub mod sil;
 pub mod synthetic;
 pub mod tools;

@@ -2,14 +2,17 @@
 
 use clap::{Parser, Subcommand};
 use controller::safety::SafetyConfig;
+use firmware_sim::serial::{KOBUKI_BAUD, Serial};
 use firmware_sim::sil::link::Faults;
+use firmware_sim::sil::realtime::{Devices, VirtualRobot};
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
-use firmware_sim::{WeightsFile, compare, infer, pil, synthetic, tools};
+use firmware_sim::{WeightsFile, compare, drive, infer, pil, synthetic, tools};
 use std::io;
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Software-in-the-loop tools around the policy-core firmware.
 #[derive(Parser)]
@@ -112,6 +115,120 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Drive a real TurtleBot2: the firmware's controller on this computer, against the
+    /// Kobuki's serial port and the Hokuyo's (SCIP 2.0; its USB port is a CDC-ACM serial
+    /// device), in real time, to a goal in the start pose's frame. A status line shows the
+    /// distance to the goal, the state and the stops; Ctrl-C stops the base and the laser.
+    Drive {
+        /// The Kobuki's serial port (its USB-serial adapter, e.g. /dev/ttyUSB0; or a
+        /// `virtual-robot`'s).
+        #[arg(long)]
+        kobuki: PathBuf,
+        /// The laser's serial port (e.g. /dev/ttyACM0).
+        #[arg(long)]
+        laser: PathBuf,
+        /// The policy: a weights file.
+        #[arg(long, default_value = "weights/default-int8.postcard")]
+        policy: PathBuf,
+        /// The goal, metres, in the start pose's frame: x ahead, y to the left.
+        #[arg(long, value_parser = parse_goal, allow_hyphen_values = true)]
+        goal: [f32; 2],
+        /// Give up after this many seconds.
+        #[arg(long, default_value_t = 300.0)]
+        time_limit: f64,
+        /// Drive without the laser safety field (on by default, as in the firmware).
+        #[arg(long)]
+        no_safety_field: bool,
+        /// Print a JSON summary at the end.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A virtual Kobuki and Hokuyo on pseudo-terminals, in real time, in a simulated map: run
+    /// `drive` against the two ports it prints to try it without a robot. Runs until Ctrl-C,
+    /// then prints where the robot ended and whether it hit anything.
+    VirtualRobot {
+        /// The map: a built-in name or a map_server YAML file.
+        #[arg(long, default_value = "tm1")]
+        map: String,
+        /// The start pose in the map frame: x, y (m), heading (rad). Default: the start of
+        /// the map's first evaluation pair.
+        #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+        start: Option<[f64; 3]>,
+    },
+}
+
+fn parse_numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    let values: [f64; N] =
+        values.try_into().map_err(|v: Vec<f64>| format!("{N} comma-separated numbers, not {}", v.len()))?;
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(format!("{v} is not a finite number")),
+        None => Ok(values),
+    }
+}
+
+fn parse_goal(text: &str) -> Result<[f32; 2], String> {
+    parse_numbers::<2>(text).map(|[x, y]| [x as f32, y as f32])
+}
+
+fn parse_pose(text: &str) -> Result<[f64; 3], String> {
+    parse_numbers::<3>(text)
+}
+
+/// Set by SIGINT and SIGTERM: `drive` and `virtual-robot` stop cleanly.
+static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn request_stop(_signal: libc::c_int) {
+    STOP_REQUESTED.store(true, Ordering::Relaxed);
+}
+
+fn install_stop_handler() -> io::Result<()> {
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+        if unsafe { libc::signal(signal, request_stop as *const () as libc::sighandler_t) } == libc::SIG_ERR {
+            return Err(io::Error::last_os_error());
+        }
+    }
+    Ok(())
+}
+
+/// One status line: rewritten in place on a terminal, once a second in a log.
+fn print_status(status: &drive::Status, terminal: bool) {
+    if !terminal && !status.counters.cycles.is_multiple_of(5) {
+        return;
+    }
+    let c = &status.cycle;
+    let distance = c.distance_to_goal.map_or("-".to_string(), |d| format!("{d:.2} m"));
+    let (v, w) = c.safety.map(|l| (l.v, l.omega)).or(c.action.map(|a| (a.v, a.omega))).unwrap_or((0.0, 0.0));
+    let stops = c.stops;
+    let held: Vec<&str> = [
+        (stops.bumper, "bumper"),
+        (stops.wheel_drop, "wheel drop"),
+        (stops.cliff, "cliff"),
+        (stops.stale_feedback, "no feedback"),
+        (stops.stale_scan, "no scan"),
+    ]
+    .into_iter()
+    .filter_map(|(on, name)| on.then_some(name))
+    .collect();
+    let line = format!(
+        "{:7.1} s  {:?}  to goal {distance}  v {v:+.2} m/s  w {w:+.2} rad/s  pose ({:+.2}, {:+.2}, {:+.0} deg)  stops: {}  field slowed {}",
+        status.elapsed_s,
+        c.state,
+        status.pose.x,
+        status.pose.y,
+        status.pose.heading.to_degrees(),
+        if held.is_empty() { "none".to_string() } else { held.join(", ") },
+        status.counters.safety_interventions,
+    );
+    if terminal {
+        eprint!("\r{line}\x1b[K");
+    } else {
+        eprintln!("{line}");
+    }
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -290,6 +407,87 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if !report.within_budget {
                 return Err("the int8 image is not bit-exact or over a budget".into());
             }
+        }
+        Command::Drive { kobuki, laser, policy, goal, time_limit, no_safety_field, json } => {
+            let file = WeightsFile::read(&policy)?;
+            let policy = file.policy()?;
+            let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
+                .map_err(|e| format!("--time-limit {time_limit}: {e}"))?;
+            let options = drive::DriveOptions {
+                time_limit,
+                safety_field: (!no_safety_field).then_some(SafetyConfig::KOBUKI),
+                ..drive::DriveOptions::to(goal)
+            };
+            let mut kobuki = Serial::open(&kobuki, KOBUKI_BAUD)?;
+            let mut laser = Serial::open(&laser, KOBUKI_BAUD)?;
+            install_stop_handler()?;
+            // SAFETY: isatty only inspects the descriptor.
+            let terminal = unsafe { libc::isatty(2) } == 1;
+            let summary = drive::drive(&mut kobuki, &mut laser, policy, options, &STOP_REQUESTED, |s| {
+                print_status(s, terminal)
+            });
+            if terminal {
+                eprintln!();
+            }
+            let summary = summary?;
+            let c = summary.counters;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "end": format!("{:?}", summary.end),
+                        "seconds": summary.seconds,
+                        "distance_to_goal": summary.distance_to_goal,
+                        "pose": [summary.pose.x, summary.pose.y, summary.pose.heading],
+                        "cycles": c.cycles,
+                        "safety_stops": c.safety_stops,
+                        "safety_interventions": c.safety_interventions,
+                        "policy_errors": c.policy_errors,
+                        "feedback_packets": c.feedback_packets,
+                        "dropped_base_bytes": c.dropped_base_bytes,
+                        "scans": c.scans,
+                        "rejected_scans": c.rejected_scans,
+                        "bytes_from_kobuki": summary.bytes[0],
+                        "bytes_from_laser": summary.bytes[1],
+                        "bytes_to_kobuki": summary.bytes[2],
+                    })
+                );
+            }
+            eprintln!(
+                "{:?} after {:.1} s, {:.2} m from the goal by odometry; the base was sent a stop",
+                summary.end, summary.seconds, summary.distance_to_goal
+            );
+            if summary.end == drive::DriveEnd::TimeLimit {
+                return Err("the time limit passed before the goal was reached".into());
+            }
+        }
+        Command::VirtualRobot { map, start } => {
+            let world = navsim::maps::resolve_world(&map)?;
+            let start = match start {
+                Some(pose) => pose,
+                None => navsim::pairs::evaluation_set(&map, &world)?
+                    .first()
+                    .map(|pair| pair.start)
+                    .ok_or_else(|| format!("{map} has no evaluation pairs: give --start"))?,
+            };
+            let robot = VirtualRobot::start(world, start, Devices::default())?;
+            install_stop_handler()?;
+            println!("kobuki {}\nlaser {}", robot.kobuki_path, robot.laser_path);
+            eprintln!("virtual robot in {map} at {start:?}: Ctrl-C ends it");
+            while !STOP_REQUESTED.load(Ordering::Relaxed) && !robot.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+            let log = robot.stop()?;
+            println!(
+                "{}",
+                serde_json::json!({
+                    "pose": log.pose,
+                    "crashed": log.crashed,
+                    "commands": log.commands.len(),
+                    "feedback_bytes": log.feedback_bytes,
+                    "scan_bytes": log.scan_bytes,
+                })
+            );
         }
     }
     Ok(())

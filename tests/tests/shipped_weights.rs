@@ -96,7 +96,8 @@ fn the_shipped_policies_are_trained_paper_networks_with_the_il_action_ranges() {
 
 /// The evaluation the shipped default's claims rest on (weights/MANIFEST.md): `trainer eval`
 /// of `default-int8.postcard` on all 100 fixed pairs of maze and clutter.
-const DEFAULT_EVALUATION: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO_buildings/eval-int8.json");
+const DEFAULT_EVALUATION: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO_buildings/eval-int8.json");
 
 /// Bounds that episodes drawn from maps with outcome rates `rates` (one per map, `per_map`
 /// episodes each) stay within with 99.7% probability: mean -/+ 3 binomial standard

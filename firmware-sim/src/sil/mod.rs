@@ -5,5 +5,6 @@ pub mod hokuyo;
 pub mod kobuki;
 pub mod link;
 pub mod pty;
+pub mod realtime;
 pub mod report;
 pub mod run;

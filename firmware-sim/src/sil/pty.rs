@@ -6,8 +6,9 @@
 //! kernel delivers pty bytes asynchronously; to keep episodes reproducible, a read waits
 //! (up to [`SETTLE`]) until every byte written to the other end has arrived.
 
+use crate::serial::{KOBUKI_BAUD, check, configure_raw, read_available, write_all_nonblocking};
 use std::fs::File;
-use std::io::{self, Read, Write};
+use std::io::{self, Read};
 use std::os::fd::{AsRawFd, FromRawFd};
 use std::time::{Duration, Instant};
 
@@ -31,37 +32,6 @@ pub struct PtyPair {
     to_master: usize,
 }
 
-fn check(ret: libc::c_int, what: &str) -> io::Result<()> {
-    if ret < 0 {
-        Err(io::Error::new(
-            io::Error::last_os_error().kind(),
-            format!("{what}: {}", io::Error::last_os_error()),
-        ))
-    } else {
-        Ok(())
-    }
-}
-
-/// Raw 115200 8N1, non-blocking.
-fn configure(fd: libc::c_int) -> io::Result<()> {
-    // SAFETY: `fd` is an open terminal descriptor owned by the caller; `tio` is a plain C struct
-    // filled by tcgetattr before use.
-    unsafe {
-        let mut tio: libc::termios = std::mem::zeroed();
-        check(libc::tcgetattr(fd, &mut tio), "tcgetattr")?;
-        libc::cfmakeraw(&mut tio);
-        tio.c_cflag &= !(libc::PARENB | libc::CSTOPB | libc::CSIZE | libc::CRTSCTS);
-        tio.c_cflag |= libc::CS8 | libc::CLOCAL | libc::CREAD;
-        tio.c_iflag &= !(libc::IXON | libc::IXOFF | libc::IXANY);
-        check(libc::cfsetispeed(&mut tio, libc::B115200), "cfsetispeed")?;
-        check(libc::cfsetospeed(&mut tio, libc::B115200), "cfsetospeed")?;
-        check(libc::tcsetattr(fd, libc::TCSANOW, &tio), "tcsetattr")?;
-        let flags = libc::fcntl(fd, libc::F_GETFL);
-        check(flags, "fcntl")?;
-        check(libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK), "fcntl")
-    }
-}
-
 impl PtyPair {
     /// Opens a pair and configures both ends.
     pub fn open() -> io::Result<Self> {
@@ -74,8 +44,8 @@ impl PtyPair {
                 "openpty",
             )?;
         }
-        configure(master)?;
-        configure(slave)?;
+        configure_raw(master, KOBUKI_BAUD)?;
+        configure_raw(slave, KOBUKI_BAUD)?;
         // SAFETY: NUL-terminated by openpty.
         let path = unsafe { std::ffi::CStr::from_ptr(name.as_ptr()) }.to_string_lossy().into_owned();
         // SAFETY: both descriptors were just opened and are owned by nothing else.
@@ -90,18 +60,7 @@ impl PtyPair {
     }
 
     fn write(end: &mut End, bytes: &[u8]) -> io::Result<()> {
-        let mut rest = bytes;
-        let start = Instant::now();
-        while !rest.is_empty() {
-            match end.file.write(rest) {
-                Ok(n) => rest = &rest[n..],
-                Err(e) if e.kind() == io::ErrorKind::WouldBlock && start.elapsed() < SETTLE => {
-                    std::thread::yield_now()
-                }
-                Err(e) => return Err(e),
-            }
-        }
-        Ok(())
+        write_all_nonblocking(&mut end.file, bytes)
     }
 
     fn read(end: &mut End, expected: &mut usize, out: &mut Vec<u8>) -> io::Result<()> {
@@ -149,6 +108,20 @@ impl PtyPair {
     /// What the device has received.
     pub fn device_receive(&mut self, out: &mut Vec<u8>) -> io::Result<()> {
         Self::read(&mut self.master, &mut self.to_master, out)
+    }
+
+    /// What the device has received so far, without waiting: for a device that runs in real
+    /// time beside a driver in another process (`sil::realtime`).
+    pub fn device_read_available(&mut self, out: &mut Vec<u8>) -> io::Result<usize> {
+        read_available(&mut self.master.file, out)
+    }
+
+    /// Bytes the device sent that the firmware side has not read yet.
+    pub fn pending_for_firmware(&self) -> io::Result<usize> {
+        let mut pending: libc::c_int = 0;
+        // SAFETY: FIONREAD writes one int for an open terminal descriptor.
+        check(unsafe { libc::ioctl(self.slave.file.as_raw_fd(), libc::FIONREAD, &mut pending) }, "FIONREAD")?;
+        Ok(pending.max(0) as usize)
     }
 
     /// The firmware side's descriptor (for checking its line settings).

@@ -82,7 +82,7 @@ pub struct SilEpisode {
 }
 
 /// The virtual base's side: the base control commands in the bytes it received.
-fn base_commands(finder: &mut PacketFinder, bytes: &[u8], mut on_command: impl FnMut(i16, i16)) {
+pub(crate) fn base_commands(finder: &mut PacketFinder, bytes: &[u8], mut on_command: impl FnMut(i16, i16)) {
     finder.feed(bytes, |event| {
         if let Event::Packet(packet) = event {
             for sub in SubPayloads::new(packet.payload()).flatten() {

@@ -10,24 +10,31 @@ use crate::weights::{ACTIONS, Activation, Model};
 
 /// Buffers for one inference with layers at most `WIDTH` wide, allocated by the caller
 /// (typically as a `static` on the controller). Its size is fixed at compile time:
-/// `size_of::<Workspace<WIDTH>>() = 4 * 64 + 2 * 4 * WIDTH + 2 * WIDTH` bytes.
+/// `size_of::<Workspace<WIDTH>>() = 4 * 64 + 2 * 4 * WIDTH + 2 * WIDTH + 2 * WIDTH` bytes (the
+/// last term: the int8 kernel's sign-extended copy of a layer input, `quant::dot`).
 #[derive(Clone, Debug)]
 pub struct Workspace<const WIDTH: usize> {
     pub(crate) observation: [f32; MAX_OBSERVATION],
     pub(crate) real: [[f32; WIDTH]; 2],
     pub(crate) quantised: [[i8; WIDTH]; 2],
+    pub(crate) lanes: [[u8; crate::quant::LANE_BYTES]; WIDTH],
 }
 
 /// Capacity of [`DefaultWorkspace`]: the paper's widest layer (1000) rounded up.
 pub const DEFAULT_WIDTH: usize = 1024;
 
-/// A workspace for the paper's network (widest layer 1000): 10,496 bytes.
+/// A workspace for the paper's network (widest layer 1000): 12,544 bytes.
 pub type DefaultWorkspace = Workspace<DEFAULT_WIDTH>;
 
 impl<const WIDTH: usize> Workspace<WIDTH> {
     /// Zeroed buffers; `const`, so it can initialise a `static`.
     pub const fn new() -> Self {
-        Workspace { observation: [0.0; MAX_OBSERVATION], real: [[0.0; WIDTH]; 2], quantised: [[0; WIDTH]; 2] }
+        Workspace {
+            observation: [0.0; MAX_OBSERVATION],
+            real: [[0.0; WIDTH]; 2],
+            quantised: [[0; WIDTH]; 2],
+            lanes: [[0; crate::quant::LANE_BYTES]; WIDTH],
+        }
     }
 
     /// The first `len` values of the observation written by the last [`crate::Policy::step`]

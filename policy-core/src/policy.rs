@@ -96,9 +96,13 @@ impl<'a> Policy<'a> {
         check_input::<WIDTH>(&self.model, observation)?;
         let out = match self.model.header().numeric {
             NumericKind::F32 => forward_f32(&self.model, observation, &mut workspace.real, &mut on_layer)?,
-            NumericKind::Int8 => {
-                forward_int8(&self.model, observation, &mut workspace.quantised, &mut on_layer)?
-            }
+            NumericKind::Int8 => forward_int8(
+                &self.model,
+                observation,
+                &mut workspace.quantised,
+                &mut workspace.lanes,
+                &mut on_layer,
+            )?,
         };
         if out.iter().all(|t| t.is_finite()) { Ok(out) } else { Err(InferError::NonFiniteOutput) }
     }

@@ -163,7 +163,7 @@ fn bad_inputs_are_errors_and_bad_beams_still_give_a_finite_action() {
 fn runtime_memory_is_fixed_at_compile_time() {
     let bytes = std::mem::size_of::<DefaultWorkspace>();
     println!("DefaultWorkspace (widest layer 1024): {bytes} bytes of RAM");
-    assert_eq!(bytes, 4 * 64 + 2 * 4 * 1024 + 2 * 1024);
+    assert_eq!(bytes, 4 * 64 + 2 * 4 * 1024 + 2 * 1024 + 2 * 1024);
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! The int8 forward pass.
 
 use super::Requant;
+use super::dot::{LANE_BYTES, dot_pair, spread};
 use super::tanh::tanh_q12_to_q15;
 use crate::mlp::InferError;
 use crate::weights::{ACTIONS, Activation, LayerRecord, Model};
@@ -9,17 +10,37 @@ use crate::weights::{ACTIONS, Activation, LayerRecord, Model};
 const Q12_MIN: i32 = i16::MIN as i32;
 const Q12_MAX: i32 = i16::MAX as i32;
 
-/// `acc_c = bias_c + sum_i x_i w_ci` and the channel's requantisation, for each output channel.
-fn accumulators<'l>(layer: &'l LayerRecord<'_>, x: &'l [i8]) -> impl Iterator<Item = (i32, Requant)> + 'l {
-    let rows = layer.weights.chunks_exact(x.len().max(1));
+/// Calls `emit(c, acc_c, requant_c)` for each output channel c, `acc_c = bias_c + sum_i x_i
+/// w_ci`. The rows go two at a time through [`dot_pair`] (an odd last row is paired with
+/// itself); `lanes` is `x` through [`spread`]. A plain loop rather than an iterator chain: on
+/// the Cortex-M4 the chain cost as much per row as a 38-wide dot product.
+fn for_each_accumulator(
+    layer: &LayerRecord<'_>,
+    x: &[i8],
+    lanes: &[u8],
+    mut emit: impl FnMut(usize, i32, Requant),
+) {
     let (bias, _) = layer.bias.as_chunks::<4>();
     let (requant, _) = layer.requant.as_chunks::<{ Requant::BYTES }>();
-    rows.zip(bias).zip(requant).map(move |((row, b), r)| {
-        let dot = super::dot::dot_i8(row, x);
+    let channel = |c: usize, dot: i32| {
+        let (b, r) = (bias.get(c)?, requant.get(c)?);
         // Validated at decode; a zero multiplier (an all-zero channel) is the fallback.
         let r = Requant::from_bytes(r).unwrap_or(Requant { multiplier: 0, shift: 0 });
-        (i32::from_le_bytes(*b).saturating_add(dot), r)
-    })
+        Some((i32::from_le_bytes(*b).saturating_add(dot), r))
+    };
+    let mut rows = layer.weights.chunks_exact(x.len().max(1));
+    let mut c = 0;
+    while let Some(row0) = rows.next() {
+        let row1 = rows.next();
+        let (d0, d1) = dot_pair(row0, row1.unwrap_or(row0), x, lanes);
+        if let Some((acc, r)) = channel(c, d0) {
+            emit(c, acc, r);
+        }
+        if let Some((acc, r)) = row1.and_then(|_| channel(c + 1, d1)) {
+            emit(c + 1, acc, r);
+        }
+        c += 2;
+    }
 }
 
 /// Q3.12 pre-activation -> tanh in Q15.
@@ -33,11 +54,13 @@ fn q15_to_int8(t: i32) -> i8 {
 }
 
 /// int8 forward pass: `input` (already checked) -> the output layer's tanh values in [-1, 1].
-/// `on_layer(l)` runs when layer l is done (for per-stage timing on the controller).
+/// `on_layer(l)` runs when layer l is done (for per-stage timing on the controller). `lanes`
+/// holds each layer's input in the DSP kernel's order.
 pub(crate) fn forward_int8<const WIDTH: usize>(
     model: &Model<'_>,
     input: &[f32],
     buffers: &mut [[i8; WIDTH]; 2],
+    lanes: &mut [[u8; LANE_BYTES]; WIDTH],
     on_layer: &mut impl FnMut(usize),
 ) -> Result<[f32; ACTIONS], InferError> {
     let header = model.header();
@@ -53,18 +76,26 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
         let outputs = usize::from(outputs);
         let outside = InferError::LayerOutsideWorkspace { layer: index };
         let x = src.get(..width).ok_or(outside)?;
+        let lanes = lanes.as_flattened_mut();
+        spread(x, lanes);
+        let lanes = &*lanes;
         if index + 1 == layers.len() {
-            for (y, (acc, r)) in out.iter_mut().zip(accumulators(layer, x)) {
-                *y = tanh_q15(acc, r) as f32 / 32768.0;
-            }
+            for_each_accumulator(layer, x, lanes, |c, acc, r| {
+                if let Some(y) = out.get_mut(c) {
+                    *y = tanh_q15(acc, r) as f32 / 32768.0;
+                }
+            });
         } else {
             let y = dst.get_mut(..outputs).ok_or(outside)?;
-            for (y, (acc, r)) in y.iter_mut().zip(accumulators(layer, x)) {
-                *y = match header.hidden_activation {
-                    Activation::Tanh => q15_to_int8(tanh_q15(acc, r)),
-                    Activation::Relu => r.apply(acc).clamp(0, 127) as i8,
-                };
-            }
+            let activation = header.hidden_activation;
+            for_each_accumulator(layer, x, lanes, |c, acc, r| {
+                if let Some(y) = y.get_mut(c) {
+                    *y = match activation {
+                        Activation::Tanh => q15_to_int8(tanh_q15(acc, r)),
+                        Activation::Relu => r.apply(acc).clamp(0, 127) as i8,
+                    };
+                }
+            });
         }
         on_layer(index);
         core::mem::swap(&mut src, &mut dst);

@@ -24,6 +24,7 @@ mod forward;
 mod quantize;
 pub mod tanh;
 
+pub(crate) use dot::LANE_BYTES;
 pub(crate) use forward::forward_int8;
 pub use quantize::{Int8LayerBuffers, OutputQuant, QuantError, quantize_input, quantize_layer};
 

@@ -95,9 +95,11 @@ enum Command {
     Scip(ScipCommand),
     /// Processor in the loop: build the Cortex-M4F image (firmware/pil) with the int8 and the
     /// f32 weights, run both in qemu-system-arm (mps2-an386), check the int8 outputs are
-    /// bit-identical to the host's, and report instructions per stage, flash and RAM. Exits
-    /// non-zero when the int8 image is not bit-exact or over a budget (1.5 M instructions per
-    /// step, 512 KiB flash, 64 KiB RAM). Needs scripts/install-cortex-m-toolchain.sh.
+    /// bit-identical to the host's, and report instructions per stage, flash and RAM, and the
+    /// whole control cycle of the controller (SCIP decoding, Kobuki framing, supervisor, policy,
+    /// safety field). Exits non-zero when the int8 image is not bit-exact (outputs and cycle
+    /// commands) or over a budget (1.5 M instructions per step, 512 KiB flash, 64 KiB RAM).
+    /// Needs scripts/install-cortex-m-toolchain.sh.
     Pil {
         /// The int8 policy: a weights file.
         #[arg(long, default_value = "weights/default-int8.postcard")]
@@ -286,6 +288,16 @@ fn print_pil(report: &pil::PilReport) {
             "{name}: flash {} bytes (code + weights), RAM {} bytes ({} of them stack)",
             image.flash_bytes, image.ram_bytes, image.stack_bytes
         );
+        let parts = &image.cycle_parts;
+        println!(
+            "{name}: control cycle {} instructions (max {}): base bytes {}, laser bytes {}, tick {}; commands as the host's: {}",
+            image.cycle_instructions,
+            image.cycle_instructions_max,
+            parts.base_bytes,
+            parts.laser_bytes,
+            parts.tick,
+            image.cycle_bit_exact
+        );
     }
     println!(
         "budgets (int8): {} / {} instructions, {} / {} flash bytes, {} / {} RAM bytes: {}",
@@ -296,6 +308,12 @@ fn print_pil(report: &pil::PilReport) {
         report.ram_bytes,
         pil::RAM_BUDGET,
         if report.within_budget { "met" } else { "NOT MET" }
+    );
+    println!(
+        "whole cycle (int8, largest): {} / {} instructions: {} (reported, not yet enforced)",
+        report.int8.cycle_instructions_max,
+        pil::CYCLE_INSTRUCTION_BUDGET,
+        if report.cycle_within_budget { "met" } else { "NOT MET" }
     );
 }
 

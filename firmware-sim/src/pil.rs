@@ -7,6 +7,8 @@
 //! virtual time) and SysTick on the 25 MHz core clock: one tick is 40 instructions, so each
 //! stage is exact to +/-40 instructions.
 
+use crate::sil::hokuyo::{self, VirtualHokuyo};
+use crate::sil::kobuki::VirtualKobuki;
 use crate::synthetic::{self, Sample};
 use policy_core::mlp::DefaultWorkspace;
 use policy_core::{NumericKind, Policy};
@@ -20,6 +22,8 @@ use std::time::{Duration, Instant};
 pub const INSTRUCTIONS_PER_TICK: u64 = 40;
 /// Budget: instructions per int8 policy step (under 5% of 200 ms at 168 MHz, 2 cycles each).
 pub const STEP_INSTRUCTION_BUDGET: u64 = 1_500_000;
+/// Budget: instructions of the whole int8 control cycle (the largest over the samples).
+pub const CYCLE_INSTRUCTION_BUDGET: u64 = 1_500_000;
 /// Budget: flash for code and weights, bytes.
 pub const FLASH_BUDGET: u64 = 512 * 1024;
 /// Budget: RAM for data, bss and stack, bytes.
@@ -36,6 +40,19 @@ pub struct Stages {
     pub layers: Vec<u64>,
     /// Their sum.
     pub total: u64,
+}
+
+/// Instructions of a control cycle's parts (means over the samples).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct CycleParts {
+    /// One Kobuki feedback packet: the packet finder, odometry, the supervisor's hazards, and
+    /// the framing of the answer.
+    pub base_bytes: u64,
+    /// One 1080-beam MD scan message: the SCIP decoder with its check characters.
+    pub laser_bytes: u64,
+    /// `Controller::tick`: the supervisor's verdict, the policy step (observation included),
+    /// the safety field and the command's conversion.
+    pub tick: u64,
 }
 
 /// Measurements of one image.
@@ -56,6 +73,17 @@ pub struct ImageReport {
     pub stack_bytes: u64,
     /// Whether every output is bit-identical to the host runtime's.
     pub bit_exact: bool,
+    /// Instructions of one whole control cycle (mean over the samples): the 1080-beam scan's
+    /// SCIP bytes decoded, a Kobuki feedback packet found and answered, the supervisor, the
+    /// policy step and the safety field.
+    pub cycle_instructions: u64,
+    /// The largest of them.
+    pub cycle_instructions_max: u64,
+    /// The cycle by part (means).
+    pub cycle_parts: CycleParts,
+    /// Whether every cycle decided the command (state, speed, radius) the host's controller
+    /// decides on the same bytes.
+    pub cycle_bit_exact: bool,
 }
 
 /// The `pil` report.
@@ -67,6 +95,10 @@ pub struct PilReport {
     pub instructions_per_step_int8: u64,
     /// Instructions per f32 policy step.
     pub instructions_per_step_f32: u64,
+    /// Instructions of the int8 image's whole control cycle (mean; see [`ImageReport`]).
+    pub cycle_instructions: u64,
+    /// Whether the int8 image's largest cycle is within [`CYCLE_INSTRUCTION_BUDGET`].
+    pub cycle_within_budget: bool,
     /// Flash of the int8 image (code + weights), bytes.
     pub flash_bytes: u64,
     /// RAM of the int8 image (data + bss + stack high-water), bytes.
@@ -77,7 +109,8 @@ pub struct PilReport {
     pub int8: ImageReport,
     /// The f32 image (measured; its weights alone exceed the flash budget).
     pub f32: ImageReport,
-    /// Whether the int8 image meets every budget and is bit-exact.
+    /// Whether the int8 image is bit-exact (policy outputs and cycle commands) and meets the
+    /// step, flash and RAM budgets.
     pub within_budget: bool,
 }
 
@@ -148,6 +181,62 @@ pub fn encode_inputs(samples: &[Sample]) -> Vec<u8> {
     bytes
 }
 
+/// The samples as the controller receives them on the robot: per sample a u32 length and the
+/// SCIP 2.0 MD message of its scan (from the SIL's virtual Hokuyo, answering the controller's
+/// start command), then a u32 length and one Kobuki feedback packet (from the virtual Kobuki,
+/// standing at the origin).
+pub fn encode_cycles(samples: &[Sample]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    let mut record = |part: &[u8]| {
+        bytes.extend_from_slice(&(part.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(part);
+    };
+    let caster = navsim::sim::raycast::RayCaster::new(navsim::sim::Grid::free(20, 20, 0.05, [-0.5, -0.5]));
+    let mut start = [0u8; 32];
+    let start_len = controller::laser_start(&mut start).unwrap_or(0);
+    for (k, sample) in samples.iter().enumerate() {
+        let now = CYCLE_PERIOD_MS * (k as u64 + 1);
+        let mut laser = VirtualHokuyo::default();
+        laser.receive(&start[..start_len], now);
+        laser.output.clear();
+        laser.advance_with(now, || hokuyo::distances_of(&sample.scan));
+        record(&laser.output);
+        let mut base = VirtualKobuki::new([0.0, 0.0, 0.0]);
+        base.advance(0, &caster);
+        record(&base.output);
+    }
+    bytes
+}
+
+/// Milliseconds between the image's control cycles: the 5 Hz period.
+const CYCLE_PERIOD_MS: u64 = 200;
+
+/// What the host's controller decides on the same bytes, cycle by cycle, as the image runs them.
+fn host_cycles(weights: &[u8], samples: &[Sample], cycles: &[u8]) -> Result<Vec<CycleCommand>, PilError> {
+    let policy = Policy::from_bytes(weights).map_err(|e| err(format!("weights: {e}")))?;
+    let mut controller: controller::Controller<'_> = controller::Controller::new(policy);
+    let mut rest = cycles;
+    let mut take = || -> Result<&[u8], PilError> {
+        let (len, tail) = rest.split_first_chunk::<4>().ok_or_else(|| err("cycles truncated"))?;
+        let len = u32::from_le_bytes(*len) as usize;
+        let (record, tail) = tail.split_at_checked(len).ok_or_else(|| err("cycles truncated"))?;
+        rest = tail;
+        Ok(record)
+    };
+    let mut answer = [0u8; 64];
+    let mut decided = Vec::new();
+    for (k, sample) in samples.iter().enumerate() {
+        let (scan, feedback) = (take()?, take()?);
+        controller.set_goal(Some([sample.target.x, sample.target.y]));
+        let now = CYCLE_PERIOD_MS * (k as u64 + 1);
+        controller.on_kobuki_bytes(feedback, now, &mut answer);
+        controller.on_laser_bytes(scan, now);
+        let cycle = controller.tick(now).ok_or_else(|| err(format!("no control cycle at {now} ms")))?;
+        decided.push((cycle.state.code(), cycle.command.speed, cycle.command.radius));
+    }
+    Ok(decided)
+}
+
 /// Parsed output of one run.
 #[derive(Debug, Default)]
 struct Run {
@@ -155,8 +244,14 @@ struct Run {
     outputs: Vec<(u32, u32)>,
     observe_ticks: Vec<u64>,
     layer_ticks: Vec<Vec<u64>>,
+    /// Per control cycle: (state code, speed, radius), and the ticks of its parts (the base's
+    /// bytes, the laser's bytes, `tick`).
+    cycles: Vec<(CycleCommand, [u64; 3])>,
     stack: u64,
 }
+
+/// What a control cycle decided: the state's code and the base command (speed mm/s, radius mm).
+type CycleCommand = (u8, i16, i16);
 
 fn parse_run(text: &str) -> Result<Run, PilError> {
     let mut run = Run::default();
@@ -180,6 +275,23 @@ fn parse_run(text: &str) -> Result<Run, PilError> {
                 run.observe_ticks.push(number(words.next(), "observe ticks")?);
                 run.layer_ticks.push(words.map(|t| t.parse().unwrap_or(0)).collect());
             }
+            Some("cycle") => {
+                let _index = words.next();
+                let mut field = || {
+                    words
+                        .next()
+                        .and_then(|w| w.parse::<i64>().ok())
+                        .ok_or_else(|| err(format!("bad cycle line: {line}")))
+                };
+                let (state, speed, radius) = (field()?, field()?, field()?);
+                let parts = [field()?, field()?, field()?].map(|t| t.max(0) as u64);
+                let command = (
+                    u8::try_from(state).map_err(|_| err(format!("bad cycle line: {line}")))?,
+                    i16::try_from(speed).map_err(|_| err(format!("bad cycle line: {line}")))?,
+                    i16::try_from(radius).map_err(|_| err(format!("bad cycle line: {line}")))?,
+                );
+                run.cycles.push((command, parts));
+            }
             Some("stack") => run.stack = number(words.next(), "stack")?,
             Some("done") => done = true,
             Some("error") => return Err(err(format!("the image reported: {line}"))),
@@ -189,7 +301,13 @@ fn parse_run(text: &str) -> Result<Run, PilError> {
     if done { Ok(run) } else { Err(err(format!("the image did not finish:\n{text}"))) }
 }
 
-fn build(setup: &PilSetup, weights: &Path, inputs: &Path, kind: &str) -> Result<PathBuf, PilError> {
+fn build(
+    setup: &PilSetup,
+    weights: &Path,
+    inputs: &Path,
+    cycles: &Path,
+    kind: &str,
+) -> Result<PathBuf, PilError> {
     let cargo = setup.tool("deb-cargo")?;
     // One build folder for both images: the second build recompiles only the image crate.
     let target_dir = &setup.target_dir;
@@ -198,6 +316,7 @@ fn build(setup: &PilSetup, weights: &Path, inputs: &Path, kind: &str) -> Result<
         .current_dir(setup.repo.join("firmware/pil"))
         .env("PIL_WEIGHTS", weights)
         .env("PIL_INPUTS", inputs)
+        .env("PIL_CYCLES", cycles)
         .env("CARGO_TARGET_DIR", target_dir)
         .output()
         .map_err(|e| err(format!("cannot run the Cortex-M cargo: {e}")))?;
@@ -283,12 +402,13 @@ fn mean(values: impl Iterator<Item = u64>, n: usize) -> u64 {
 fn measure(
     setup: &PilSetup,
     weights: &Path,
-    inputs: &Path,
+    (inputs, cycles): (&Path, &Path),
     samples: &[Sample],
     kind: &str,
 ) -> Result<ImageReport, PilError> {
     let bytes = std::fs::read(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
-    let elf = build(setup, weights, inputs, kind)?;
+    let cycle_bytes = std::fs::read(cycles).map_err(|e| err(format!("{}: {e}", cycles.display())))?;
+    let elf = build(setup, weights, inputs, cycles, kind)?;
     let run = parse_run(&run_qemu(setup, &elf)?)?;
     if run.outputs.len() != samples.len() {
         return Err(err(format!("the image answered {} of {} samples", run.outputs.len(), samples.len())));
@@ -303,7 +423,14 @@ fn measure(
         .collect();
     let total = observe + layer_means.iter().sum::<u64>();
     let inputs_len = std::fs::metadata(inputs).map(|m| m.len()).unwrap_or(0);
-    let (flash, ram) = sizes(setup, &elf, inputs_len)?;
+    let cycles_len = cycle_bytes.len() as u64;
+    let (flash, ram) = sizes(setup, &elf, inputs_len + cycles_len)?;
+    if run.cycles.len() != samples.len() {
+        return Err(err(format!("the image ran {} of {} control cycles", run.cycles.len(), samples.len())));
+    }
+    let cycle_ticks = run.cycles.iter().map(|(_, t)| t.iter().sum::<u64>());
+    let part = |k: usize| mean(run.cycles.iter().map(|(_, t)| t[k]), n) * INSTRUCTIONS_PER_TICK;
+    let decided: Vec<CycleCommand> = run.cycles.iter().map(|(c, _)| *c).collect();
     Ok(ImageReport {
         weights: weights.display().to_string(),
         stages: Stages { observe, layers: layer_means, total },
@@ -312,6 +439,10 @@ fn measure(
         ram_bytes: ram + run.stack,
         stack_bytes: run.stack,
         bit_exact: host_outputs(&bytes, samples)? == run.outputs,
+        cycle_instructions: mean(cycle_ticks.clone(), n) * INSTRUCTIONS_PER_TICK,
+        cycle_instructions_max: cycle_ticks.max().unwrap_or(0) * INSTRUCTIONS_PER_TICK,
+        cycle_parts: CycleParts { base_bytes: part(0), laser_bytes: part(1), tick: part(2) },
+        cycle_bit_exact: host_cycles(&bytes, samples, &cycle_bytes)? == decided,
     })
 }
 
@@ -338,10 +469,16 @@ pub fn run(
     std::fs::create_dir_all(&setup.target_dir).map_err(|e| err(e.to_string()))?;
     let inputs = setup.target_dir.join("inputs.bin");
     navsim::files::write_atomically(&inputs, &encode_inputs(&samples)).map_err(|e| err(e.to_string()))?;
+    let cycles = setup.target_dir.join("cycles.bin");
+    navsim::files::write_atomically(&cycles, &encode_cycles(&samples)).map_err(|e| err(e.to_string()))?;
     let absolute = |p: &Path| std::fs::canonicalize(p).map_err(|e| err(format!("{}: {e}", p.display())));
-    let int8_report = measure(setup, &absolute(int8)?, &inputs, &samples, "int8")?;
-    let f32_report = measure(setup, &absolute(f32)?, &inputs, &samples, "f32")?;
+    let files = (inputs.as_path(), cycles.as_path());
+    let int8_report = measure(setup, &absolute(int8)?, files, &samples, "int8")?;
+    let f32_report = measure(setup, &absolute(f32)?, files, &samples, "f32")?;
+    // The whole cycle's budget is reported (`cycle_within_budget`) but not yet enforced: the
+    // safety field's trigonometry over the beams near a wall takes the worst cycle above it.
     let within_budget = int8_report.bit_exact
+        && int8_report.cycle_bit_exact
         && int8_report.stages.total <= STEP_INSTRUCTION_BUDGET
         && int8_report.flash_bytes <= FLASH_BUDGET
         && int8_report.ram_bytes <= RAM_BUDGET;
@@ -349,6 +486,8 @@ pub fn run(
         bit_exact: int8_report.bit_exact,
         instructions_per_step_int8: int8_report.stages.total,
         instructions_per_step_f32: f32_report.stages.total,
+        cycle_instructions: int8_report.cycle_instructions,
+        cycle_within_budget: int8_report.cycle_instructions_max <= CYCLE_INSTRUCTION_BUDGET,
         flash_bytes: int8_report.flash_bytes,
         ram_bytes: int8_report.ram_bytes,
         samples: count,
@@ -364,8 +503,9 @@ mod tests {
 
     #[test]
     fn parses_the_image_protocol() {
-        let text = "decode 100\nsample 0 3d4db000 bea33000 421 5328 19518 2132 19\nstack 5872\ndone\n";
+        let text = "decode 100\nsample 0 3d4db000 bea33000 421 5328 19518 2132 19\ncycle 0 1 250 -1200 300 20000 9700\nstack 5872\ndone\n";
         let run = parse_run(text).unwrap();
+        assert_eq!(run.cycles, vec![((1, 250, -1200), [300, 20000, 9700])]);
         assert_eq!(run.decode_ticks, 100);
         assert_eq!(run.outputs, vec![(0x3d4d_b000, 0xbea3_3000)]);
         assert_eq!(run.layer_ticks, vec![vec![5328, 19518, 2132, 19]]);

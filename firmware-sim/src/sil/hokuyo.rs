@@ -128,10 +128,16 @@ impl VirtualHokuyo {
 
     /// Emits every scan due by `now_ms`, cast from `pose` in `caster`'s world.
     pub fn advance(&mut self, now_ms: u64, caster: &RayCaster, pose: Pose) {
+        self.advance_with(now_ms, || step_distances(caster, pose));
+    }
+
+    /// Emits every scan due by `now_ms`, each of the step distances `distances()` gives (mm
+    /// or error codes, [`STEPS`] of them).
+    pub fn advance_with(&mut self, now_ms: u64, mut distances: impl FnMut() -> Vec<u32>) {
         let Some(mut s) = self.streaming else { return };
         while s.next_ms <= now_ms {
             let remaining = s.remaining.map_or(0, |r| r.saturating_sub(1));
-            self.scan_message(&s, remaining, s.next_ms, caster, pose);
+            self.scan_message(&s, remaining, s.next_ms, &distances());
             s.next_ms += SCAN_PERIOD_MS * (s.skip + 1);
             if let Some(r) = &mut s.remaining {
                 *r -= 1;
@@ -146,7 +152,7 @@ impl VirtualHokuyo {
     }
 
     /// One MD data message: echo with the remaining-scans digits, status 99, timestamp, data.
-    fn scan_message(&mut self, s: &Streaming, remaining: u32, time_ms: u64, caster: &RayCaster, pose: Pose) {
+    fn scan_message(&mut self, s: &Streaming, remaining: u32, time_ms: u64, distances: &[u32]) {
         let mut echo = s.echo;
         echo[13] = b'0' + (remaining / 10 % 10) as u8;
         echo[14] = b'0' + (remaining % 10) as u8;
@@ -156,13 +162,12 @@ impl VirtualHokuyo {
         let mut stamp = Vec::new();
         encode_value((time_ms & 0xFF_FFFF) as u32, 4, &mut stamp);
         push_line(&stamp, &mut self.output);
-        let distances = step_distances(caster, pose);
         let mut data = Vec::new();
         let mut step = s.start;
         while step <= s.end {
             let last = (step + s.cluster - 1).min(s.end);
             // Cluster: the smallest value of the group with error codes ignored (spec p.10).
-            let group = &distances[step..=last];
+            let group = distances.get(step..=last).unwrap_or(&[]);
             let value = group.iter().copied().filter(|&d| d >= 20).min().unwrap_or(NO_OBJECT);
             encode_value(value, 3, &mut data);
             step = last + 1;
@@ -180,13 +185,21 @@ pub fn step_distances(caster: &RayCaster, pose: Pose) -> Vec<u32> {
     let laser = LaserSpec::UTM30LX;
     let mut ranges = vec![0.0f32; STEPS];
     LaserSpec { beams: STEPS, ..laser }.scan(caster, pose, &mut ranges);
-    ranges
-        .iter()
-        .map(|&r| {
-            let mm = (f64::from(r) * 1000.0).round() as u32;
-            if f64::from(r) >= laser.max_range || mm > DMAX_MM { NO_OBJECT } else { mm }
-        })
-        .collect()
+    ranges.iter().map(|&r| step_value(r, laser.max_range)).collect()
+}
+
+/// The step distances of a scan of ROS beams (metres): beam k is step k, the last step reads
+/// "no object".
+pub fn distances_of(ranges: &[f32]) -> Vec<u32> {
+    let max_range = LaserSpec::UTM30LX.max_range;
+    ranges.iter().take(STEPS - 1).map(|&r| step_value(r, max_range)).chain([NO_OBJECT]).collect()
+}
+
+/// One range as the sensor reports it: mm, or error code 1 beyond the rated range.
+fn step_value(range: f32, max_range: f64) -> u32 {
+    let r = f64::from(range);
+    let mm = (r * 1000.0).round() as u32;
+    if !r.is_finite() || r >= max_range || mm > DMAX_MM { NO_OBJECT } else { mm }
 }
 
 #[cfg(test)]

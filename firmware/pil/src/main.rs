@@ -2,19 +2,26 @@
 //! a fixed set of embedded scans, timed stage by stage, outputs printed bit for bit over
 //! semihosting.
 //!
-//! Embedded at build time: `PIL_WEIGHTS` (a weights file) and `PIL_INPUTS` (little-endian:
-//! u32 count, then per sample 1080 f32 ranges and the f32 target x, y).
+//! Embedded at build time: `PIL_WEIGHTS` (a weights file), `PIL_INPUTS` (little-endian:
+//! u32 count, then per sample 1080 f32 ranges and the f32 target x, y) and `PIL_CYCLES` (the
+//! same samples as the controller receives them: per sample a u32 length and the SCIP 2.0 MD
+//! message of the scan, then a u32 length and one Kobuki feedback packet).
 //!
 //! Timing: SysTick runs on the core clock (25 MHz on mps2-an386), and QEMU with
 //! `-icount shift=0` advances 1 ns of virtual time per instruction, so one tick is 40
 //! instructions; the host converts. Lines printed:
 //! `decode <ticks>`, per sample `sample <k> <v bits> <omega bits> <observe ticks> <layer ticks>...`,
-//! then `stack <high-water bytes>` and `done`.
+//! per sample `cycle <k> <state code> <speed> <radius> <base ticks> <laser ticks> <tick ticks>`
+//! (one whole control cycle of the controller: the feedback packet found and answered, the
+//! scan's bytes decoded, then `tick`: the supervisor, the policy step, the safety field), then
+//! `stack <high-water bytes>` and `done`.
 #![no_std]
 #![no_main]
 
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use cortex_m_rt::entry;
+use controller::Controller;
+use core::mem::MaybeUninit;
 use cortex_m_semihosting::{debug, hprint, hprintln};
 use panic_semihosting as _;
 use policy_core::mlp::{DEFAULT_WIDTH, Workspace};
@@ -24,6 +31,7 @@ use policy_core::{Policy, Target};
 
 static WEIGHTS: &[u8] = include_bytes!(env!("PIL_WEIGHTS"));
 static INPUTS: &[u8] = include_bytes!(env!("PIL_INPUTS"));
+static CYCLES: &[u8] = include_bytes!(env!("PIL_CYCLES"));
 
 const BEAMS: usize = 1080;
 const SAMPLE_BYTES: usize = 4 * (BEAMS + 2);
@@ -33,6 +41,11 @@ const PAINT: u32 = 0xDEAD_BEEF;
 
 /// The inference buffers, in .bss.
 static mut WORKSPACE: Workspace<DEFAULT_WIDTH> = Workspace::new();
+/// The controller of the cycle measurement, in .bss (it holds its own workspace and scan;
+/// `None` as its initial value would put all 22 KB of it in .data, and so in flash too).
+static mut CONTROLLER: MaybeUninit<Controller<'static>> = MaybeUninit::uninit();
+/// Milliseconds between cycles: the 5 Hz period.
+const PERIOD_MS: u64 = 200;
 
 fn f32_at(bytes: &[u8], index: usize) -> f32 {
     let mut word = [0u8; 4];
@@ -70,6 +83,15 @@ fn stack_used((bottom, top): (usize, usize), stack_top: usize) -> usize {
         p += 4;
     }
     stack_top - p
+}
+
+/// The next record of `rest`: a little-endian u32 length and that many bytes.
+fn take_record(rest: &mut &'static [u8]) -> Option<&'static [u8]> {
+    let (len, tail) = rest.split_first_chunk::<4>()?;
+    let len = u32::from_le_bytes(*len) as usize;
+    let record = tail.get(..len)?;
+    *rest = tail.get(len..)?;
+    Some(record)
 }
 
 unsafe extern "C" {
@@ -137,6 +159,41 @@ fn main() -> ! {
                 hprintln!();
             }
             None => hprintln!("sample {} error", k),
+        }
+    }
+    // SAFETY: the only reference to CONTROLLER, taken once, in the single thread.
+    let controller = unsafe { &mut *core::ptr::addr_of_mut!(CONTROLLER) }.write(Controller::new(policy.clone()));
+    let mut rest = CYCLES;
+    let mut answer = [0u8; 64];
+    for k in 0..count {
+        let (Some(scan_bytes), Some(feedback)) = (take_record(&mut rest), take_record(&mut rest)) else {
+            hprintln!("error cycles truncated at {}", k);
+            break;
+        };
+        let target = INPUTS.get(4 + k * SAMPLE_BYTES..4 + (k + 1) * SAMPLE_BYTES).unwrap_or(&[]);
+        controller.set_goal(Some([f32_at(target, BEAMS), f32_at(target, BEAMS + 1)]));
+        let now = PERIOD_MS * (k as u64 + 1);
+        let t0 = SYST::get_current();
+        controller.on_kobuki_bytes(feedback, now, &mut answer);
+        let base_ticks = ticks_since(t0);
+        let t1 = SYST::get_current();
+        controller.on_laser_bytes(scan_bytes, now);
+        let laser_ticks = ticks_since(t1);
+        let t2 = SYST::get_current();
+        let cycle = controller.tick(now);
+        let tick_ticks = ticks_since(t2);
+        match cycle {
+            Some(c) => hprintln!(
+                "cycle {} {} {} {} {} {} {}",
+                k,
+                c.state.code(),
+                c.command.speed,
+                c.command.radius,
+                base_ticks,
+                laser_ticks,
+                tick_ticks
+            ),
+            None => hprintln!("cycle {} none", k),
         }
     }
     hprintln!("stack {}", stack_used(painted, stack_top));

@@ -118,8 +118,8 @@ pub(crate) fn spread(x: &[i8], lanes: &mut [u8]) {
 }
 
 /// `(row0 · x, row1 · x)` for two rows of the same length as `x`; `lanes` is what
-/// [`spread`] made of `x`.
-#[inline]
+/// [`spread`] made of `x`. Always inlined: as a call, its arguments went through the stack.
+#[inline(always)]
 pub(crate) fn dot_pair(row0: &[u8], row1: &[u8], x: &[i8], lanes: &[u8]) -> (i32, i32) {
     #[cfg(all(target_arch = "arm", target_feature = "dsp"))]
     return dot_pair_with::<dsp::Native>(row0, row1, x, lanes);

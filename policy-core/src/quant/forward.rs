@@ -13,7 +13,9 @@ const Q12_MAX: i32 = i16::MAX as i32;
 /// Calls `emit(c, acc_c, requant_c)` for each output channel c, `acc_c = bias_c + sum_i x_i
 /// w_ci`. The rows go two at a time through [`dot_pair`] (an odd last row is paired with
 /// itself); `lanes` is `x` through [`spread`]. A plain loop rather than an iterator chain: on
-/// the Cortex-M4 the chain cost as much per row as a 38-wide dot product.
+/// the Cortex-M4 the chain cost as much per row as a 38-wide dot product. Never inlined: inside
+/// a large caller (the controller's cycle) the kernel's accumulators spilled to the stack.
+#[inline(never)]
 fn for_each_accumulator(
     layer: &LayerRecord<'_>,
     x: &[i8],

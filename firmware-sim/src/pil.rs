@@ -1,7 +1,8 @@
 //! `firmware-sim pil`: builds the Cortex-M4F image of `firmware/pil` with the project's
 //! Debian toolchain, runs it in qemu-system-arm (mps2-an386), checks that its int8 outputs are
 //! bit-identical to the host's, and reports instructions per stage, flash and RAM against the
-//! budgets.
+//! budgets. The same build links `panic-check`, an image whose panic handler calls a symbol
+//! that exists nowhere: it links only if no panic is reachable from the controller's cycle.
 //!
 //! Instructions are counted with QEMU's `-icount shift=0` (one instruction per nanosecond of
 //! virtual time) and SysTick on the 25 MHz core clock: one tick is 40 instructions, so each
@@ -28,6 +29,8 @@ pub const CYCLE_INSTRUCTION_BUDGET: u64 = 1_500_000;
 pub const FLASH_BUDGET: u64 = 512 * 1024;
 /// Budget: RAM for data, bss and stack, bytes.
 pub const RAM_BUDGET: u64 = 64 * 1024;
+/// The symbol the panic check's handler calls (defined nowhere: the link fails if reachable).
+const PANIC_CHECK_SYMBOL: &str = "reachable_panic_in_the_controller_cycle";
 /// Longest a QEMU run may take.
 const RUN_TIMEOUT: Duration = Duration::from_secs(120);
 
@@ -321,10 +324,13 @@ fn build(
         .output()
         .map_err(|e| err(format!("cannot run the Cortex-M cargo: {e}")))?;
     if !output.status.success() {
-        return Err(err(format!(
-            "building the {kind} image failed:\n{}",
-            String::from_utf8_lossy(&output.stderr)
-        )));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        let why = if stderr.contains(PANIC_CHECK_SYMBOL) {
+            " (a panic is reachable in the controller's cycle: firmware/pil/src/bin/panic-check.rs)"
+        } else {
+            ""
+        };
+        return Err(err(format!("building the {kind} images failed{why}:\n{stderr}")));
     }
     Ok(target_dir.join("thumbv7em-none-eabihf/release/pil-image"))
 }

@@ -281,8 +281,10 @@ pub fn observe(
         .get(plan.first_beam..plan.first_beam + pooled_beams)
         .ok_or(ObsError::Config(ObsConfigError::FieldOfView))?;
     let mut report = ObsReport::default();
-    // `plan()` guarantees beams_per_sector > 0 and that the window lies inside the scan.
-    for (value, sector) in laser_out.iter_mut().zip(pooled.chunks_exact(plan.beams_per_sector)) {
+    // `plan()` guarantees beams_per_sector > 0 and that the window lies inside the scan; the
+    // `max(1)` says so to the compiler, which otherwise keeps `chunks_exact`'s panic for a zero
+    // size (the firmware's panic check, `firmware/pil/src/bin/panic-check.rs`, found it).
+    for (value, sector) in laser_out.iter_mut().zip(pooled.chunks_exact(plan.beams_per_sector.max(1))) {
         *value = normalise_distance(sector_min(sector, &mut report, config.range_max), config.range_max);
     }
 

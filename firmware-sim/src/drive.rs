@@ -149,10 +149,9 @@ fn io_error(serial: &Serial) -> impl FnOnce(io::Error) -> DriveError + '_ {
 /// The stop written to the base when the drive ends, for whatever reason.
 fn stop_devices(kobuki: &mut Serial, laser: &mut Serial) -> Result<(), DriveError> {
     let mut packet = [0u8; 16];
-    let n = Command::BaseControl(BaseControl::STOP).encode(&mut packet).map_err(|e| DriveError::Io {
-        path: kobuki.path().to_owned(),
-        source: io::Error::other(format!("{e:?}")),
-    })?;
+    let n = Command::BaseControl(BaseControl::STOP)
+        .encode(&mut packet)
+        .map_err(|e| io_error(kobuki)(io::Error::other(e.to_string())))?;
     let base = kobuki.write_all(&packet[..n]).map_err(io_error(kobuki));
     let laser = laser.write_all(LASER_STOP).map_err(io_error(laser));
     base.and(laser)
@@ -187,10 +186,7 @@ fn run(
     controller.set_goal(Some(options.goal));
     // QT first: a laser left streaming by an earlier run would refuse a second MD.
     let mut command = [0u8; 32];
-    let n = laser_start(&mut command).map_err(|e| DriveError::Io {
-        path: laser.path().to_owned(),
-        source: io::Error::other(format!("{e:?}")),
-    })?;
+    let n = laser_start(&mut command).map_err(|e| io_error(laser)(io::Error::other(e.to_string())))?;
     laser.write_all(LASER_STOP).map_err(io_error(laser))?;
     laser.write_all(&command[..n]).map_err(io_error(laser))?;
 

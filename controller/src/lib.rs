@@ -110,10 +110,19 @@ pub struct Counters {
 
 /// The command that starts the laser: `MD` over steps 0..1079, every scan, until `QT`.
 pub fn laser_start(out: &mut [u8]) -> Result<usize, scip::CommandError> {
+    laser_start_every(0, out)
+}
+
+/// Scans a 40 Hz laser skips between two it sends for one per control period (200 ms = 8
+/// scans of 25 ms): what a serial line's bandwidth allows (docs/scip2.md §5.1, interval).
+pub const FIVE_HZ_INTERVAL: u8 = 7;
+
+/// The command that starts the laser sending one scan in `interval + 1` (0..=9), until `QT`.
+pub fn laser_start_every(interval: u8, out: &mut [u8]) -> Result<usize, scip::CommandError> {
     scip::Command::Continuous {
         encoding: scip::Encoding::ThreeChar,
         range: ScanRange::BEAMS,
-        repeat: Repeat::UNLIMITED,
+        repeat: Repeat { interval, scans: 0 },
     }
     .encode(out)
 }

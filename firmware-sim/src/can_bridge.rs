@@ -3,7 +3,7 @@
 //! ([`open_socketcan`]), tests plug in a mock bus.
 
 use controller::can::tunnel::{Direction, TunnelError, TunnelReceiver, TunnelSender};
-use controller::can::{CanError, Goal, Message, NO_DISTANCE, Status, decode, encode};
+use controller::can::{CanError, Goal, Message, Status, decode, encode};
 use controller::{Cycle, State};
 use embedded_can::blocking::Can;
 
@@ -76,15 +76,7 @@ impl<C: Can> HostBridge<C> {
 
 /// The heartbeat for a control cycle.
 pub fn status_of(cycle: &Cycle, sequence: u8, cycle_time_ms: f64) -> Status {
-    Status {
-        state: cycle.state.code(),
-        safety: cycle.stops.bits(),
-        sequence,
-        distance_to_goal_cm: cycle
-            .distance_to_goal
-            .map_or(NO_DISTANCE, |d| (d * 100.0).round().clamp(0.0, 65534.0) as u16),
-        cycle_time_100us: (cycle_time_ms * 10.0).round().clamp(0.0, 65535.0) as u16,
-    }
+    Status::of_cycle(cycle, sequence, (cycle_time_ms * 10.0).round().clamp(0.0, 65535.0) as u16)
 }
 
 /// Whether the controller is driving, as the host reads the heartbeat.

@@ -10,13 +10,19 @@
 //! | 0x121 | goal | host -> controller | 8: x mm (i32), y mm (i32), odometry frame |
 //! | 0x122 | base command | controller -> host | 6: v mm/s (i16), omega mrad/s (i16), sequence (u8), source (u8: 0 policy, 1 stop, 2 safety stop) |
 //! | 0x123 | status / heartbeat | controller -> host | 8: state (u8), safety flags (u8), sequence (u8), reserved (u8, 0), distance to goal cm (u16, 65535 = none), cycle compute time in 0.1 ms (u16) |
+//! | 0x124 | cycle timing | controller -> host | 8: busy core-clock cycles of the last control period (u32), deadline misses so far (u16), sequence (u8), received bytes lost so far (u8, saturating) |
+//! | 0x125 | boot | controller -> host | 2: reset cause (u8, [`ResetCause`] bits), clock source (u8, [`ClockSource`]) |
 //! | 0x128 | Kobuki tunnel to the base | host -> base | 1..8: sequence (u8), then 0..7 bytes of the serial stream |
 //! | 0x129 | Kobuki tunnel from the base | base -> host | 1..8: as 0x128 |
 //!
 //! The tunnels carry the Kobuki serial byte stream unchanged (packets, checksums and all), so
 //! the receiving side runs the same packet finder as on a serial line; the sequence byte
 //! counts frames modulo 256 so that the receiver can report lost frames ([`tunnel`]).
+//!
+//! On a serial line instead of a bus (the board image's host port), the same frames travel as
+//! SLCAN text ([`slcan`]), so that Linux's `slcand` turns the line into a SocketCAN interface.
 
+pub mod slcan;
 pub mod tunnel;
 
 use embedded_can::{Frame, Id, StandardId};
@@ -27,6 +33,10 @@ pub const GOAL_ID: u16 = 0x121;
 pub const BASE_COMMAND_ID: u16 = 0x122;
 /// Identifier of the status / heartbeat frame.
 pub const STATUS_ID: u16 = 0x123;
+/// Identifier of the cycle timing frame.
+pub const TIMING_ID: u16 = 0x124;
+/// Identifier of the boot frame.
+pub const BOOT_ID: u16 = 0x125;
 /// Identifier of the tunnel towards the base.
 pub const TUNNEL_TO_BASE_ID: u16 = 0x128;
 /// Identifier of the tunnel from the base.
@@ -84,6 +94,87 @@ pub struct Status {
     pub cycle_time_100us: u16,
 }
 
+/// What the controller's last control period cost, for budgets and deadline checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Timing {
+    /// Core clock cycles spent working (not waiting for an interrupt) during the last
+    /// control period: every byte received, the control cycle, the frames sent.
+    pub busy_cycles: u32,
+    /// Control cycles so far that started a whole tick late or overran their period.
+    pub deadline_misses: u16,
+    /// Counter, modulo 256.
+    pub sequence: u8,
+    /// Received bytes lost so far (receive buffers full, line errors), saturating at 255.
+    pub lost_bytes: u8,
+}
+
+/// Why the controller last started, as its reset flags tell (several may be set).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ResetCause(pub u8);
+
+impl ResetCause {
+    /// Power-on or power-down reset.
+    pub const POWER_ON: u8 = 1 << 0;
+    /// The reset pin.
+    pub const PIN: u8 = 1 << 1;
+    /// A software reset (the core's SYSRESETREQ).
+    pub const SOFTWARE: u8 = 1 << 2;
+    /// The independent watchdog.
+    pub const WATCHDOG: u8 = 1 << 3;
+    /// The window watchdog.
+    pub const WINDOW_WATCHDOG: u8 = 1 << 4;
+    /// A low-power management reset.
+    pub const LOW_POWER: u8 = 1 << 5;
+    /// A brown-out reset.
+    pub const BROWN_OUT: u8 = 1 << 6;
+}
+
+/// What clocks the controller's core.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClockSource {
+    /// The PLL locked: the full speed of the chip.
+    Pll,
+    /// The PLL did not lock: the internal RC oscillator, slower.
+    InternalOscillator,
+    /// No clock controller answers (an emulator that does not model the clock tree): the
+    /// emulator's fixed clock.
+    Unmodelled,
+}
+
+impl ClockSource {
+    fn code(self) -> u8 {
+        match self {
+            ClockSource::Pll => 0,
+            ClockSource::InternalOscillator => 1,
+            ClockSource::Unmodelled => 2,
+        }
+    }
+}
+
+/// The controller started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Boot {
+    /// Why.
+    pub reset: ResetCause,
+    /// On which clock.
+    pub clock: ClockSource,
+}
+
+impl Status {
+    /// The heartbeat after control cycle `cycle`, whose computation took `cycle_time_100us`.
+    pub fn of_cycle(cycle: &crate::Cycle, sequence: u8, cycle_time_100us: u16) -> Self {
+        Status {
+            state: cycle.state.code(),
+            safety: cycle.stops.bits(),
+            sequence,
+            distance_to_goal_cm: cycle
+                .distance_to_goal
+                .map_or(NO_DISTANCE, |d| libm::roundf(d * 100.0).clamp(0.0, 65534.0) as u16),
+            cycle_time_100us,
+        }
+    }
+}
+
 /// A piece of the Kobuki serial stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TunnelChunk {
@@ -111,6 +202,10 @@ pub enum Message {
     BaseCommand(BaseCommand),
     /// 0x123.
     Status(Status),
+    /// 0x124.
+    Timing(Timing),
+    /// 0x125.
+    Boot(Boot),
     /// 0x128.
     TunnelToBase(TunnelChunk),
     /// 0x129.
@@ -182,6 +277,48 @@ fn source_code(source: CommandSource) -> u8 {
     }
 }
 
+/// A CAN 2.0 frame by value (no allocation), for devices and hosts without a CAN driver's
+/// own frame type: what [`slcan`] parses into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BasicFrame {
+    id: Id,
+    remote: bool,
+    dlc: u8,
+    data: [u8; 8],
+}
+
+impl Frame for BasicFrame {
+    fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
+        let mut bytes = [0u8; 8];
+        bytes.get_mut(..data.len())?.copy_from_slice(data);
+        Some(BasicFrame { id: id.into(), remote: false, dlc: data.len() as u8, data: bytes })
+    }
+
+    fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
+        (dlc <= 8).then(|| BasicFrame { id: id.into(), remote: true, dlc: dlc as u8, data: [0; 8] })
+    }
+
+    fn is_extended(&self) -> bool {
+        matches!(self.id, Id::Extended(_))
+    }
+
+    fn is_remote_frame(&self) -> bool {
+        self.remote
+    }
+
+    fn id(&self) -> Id {
+        self.id
+    }
+
+    fn dlc(&self) -> usize {
+        usize::from(self.dlc)
+    }
+
+    fn data(&self) -> &[u8] {
+        if self.remote { &[] } else { self.data.get(..usize::from(self.dlc)).unwrap_or(&self.data) }
+    }
+}
+
 /// Builds the frame of a message.
 pub fn encode<F: Frame>(message: &Message) -> Result<F, CanError> {
     let mut data = [0u8; 8];
@@ -205,6 +342,18 @@ pub fn encode<F: Frame>(message: &Message) -> Result<F, CanError> {
             data[4..6].copy_from_slice(&s.distance_to_goal_cm.to_le_bytes());
             data[6..8].copy_from_slice(&s.cycle_time_100us.to_le_bytes());
             (STATUS_ID, 8)
+        }
+        Message::Timing(t) => {
+            data[..4].copy_from_slice(&t.busy_cycles.to_le_bytes());
+            data[4..6].copy_from_slice(&t.deadline_misses.to_le_bytes());
+            data[6] = t.sequence;
+            data[7] = t.lost_bytes;
+            (TIMING_ID, 8)
+        }
+        Message::Boot(b) => {
+            data[0] = b.reset.0;
+            data[1] = b.clock.code();
+            (BOOT_ID, 2)
         }
         Message::TunnelToBase(t) | Message::TunnelFromBase(t) => {
             data[0] = t.sequence;
@@ -269,6 +418,25 @@ pub fn decode<F: Frame>(frame: &F) -> Result<Message, CanError> {
                 distance_to_goal_cm: u16::from_le_bytes(le16(data, 4)),
                 cycle_time_100us: u16::from_le_bytes(le16(data, 6)),
             }))
+        }
+        TIMING_ID => {
+            exact(8)?;
+            Ok(Message::Timing(Timing {
+                busy_cycles: u32::from_le_bytes(le32(data, 0)),
+                deadline_misses: u16::from_le_bytes(le16(data, 4)),
+                sequence: data.get(6).copied().unwrap_or(0),
+                lost_bytes: data.get(7).copied().unwrap_or(0),
+            }))
+        }
+        BOOT_ID => {
+            exact(2)?;
+            let clock = match data.get(1) {
+                Some(0) => ClockSource::Pll,
+                Some(1) => ClockSource::InternalOscillator,
+                Some(2) => ClockSource::Unmodelled,
+                _ => return Err(CanError::Value { id }),
+            };
+            Ok(Message::Boot(Boot { reset: ResetCause(data.first().copied().unwrap_or(0)), clock }))
         }
         TUNNEL_TO_BASE_ID | TUNNEL_FROM_BASE_ID => {
             let Some((&sequence, rest)) = data.split_first() else {
@@ -386,10 +554,27 @@ mod tests {
             (f.id, f.data.as_slice()),
             (Id::Standard(StandardId::new(0x128).unwrap()), &[9, 0xAA, 0x55, 0x03][..])
         );
+        let timing = Timing { busy_cycles: 0x0102_0304, deadline_misses: 0x0506, sequence: 7, lost_bytes: 9 };
+        let f: MockFrame = encode(&Message::Timing(timing)).unwrap();
+        assert_eq!(
+            (f.id, f.data.as_slice()),
+            (Id::Standard(StandardId::new(0x124).unwrap()), &[4, 3, 2, 1, 6, 5, 7, 9][..])
+        );
+        let boot = Boot {
+            reset: ResetCause(ResetCause::WATCHDOG | ResetCause::PIN),
+            clock: ClockSource::Unmodelled,
+        };
+        let f: MockFrame = encode(&Message::Boot(boot)).unwrap();
+        assert_eq!(
+            (f.id, f.data.as_slice()),
+            (Id::Standard(StandardId::new(0x125).unwrap()), &[0b1010, 2][..])
+        );
         for m in [
             Message::Goal(Goal { x_mm: 1500, y_mm: -2 }),
             Message::BaseCommand(c),
             Message::Status(s),
+            Message::Timing(timing),
+            Message::Boot(boot),
             Message::TunnelToBase(t),
         ] {
             let f: MockFrame = encode(&m).unwrap();
@@ -405,6 +590,7 @@ mod tests {
         assert_eq!(decode(&frame(id(0x121), &[0; 7])), Err(CanError::Length { id: 0x121, found: 7 }));
         assert_eq!(decode(&frame(id(0x122), &[0, 0, 0, 0, 0, 9])), Err(CanError::Value { id: 0x122 }));
         assert_eq!(decode(&frame(id(0x128), &[])), Err(CanError::Length { id: 0x128, found: 0 }));
+        assert_eq!(decode(&frame(id(0x125), &[0, 3])), Err(CanError::Value { id: 0x125 }));
         assert_eq!(
             decode(&frame(Id::Extended(ExtendedId::new(0x121).unwrap()), &[0; 8])),
             Err(CanError::ExtendedId)

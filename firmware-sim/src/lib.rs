@@ -5,13 +5,17 @@
 //!   realistic observations for checking the int8 path until the simulator records real ones;
 //! - [`compare`]: the accuracy of one weights file against another on such observations;
 //! - [`pil`]: the Cortex-M4F image run in QEMU (processor-in-the-loop), against its budgets;
+//! - [`hil`]: the flashable board image in QEMU's netduinoplus2 against the virtual robot
+//!   (hardware-in-the-loop without hardware);
 //! - [`sil`]: the controller against a virtual Kobuki and Hokuyo (software-in-the-loop), in
 //!   simulated time or, on pseudo-terminals, in real time;
 //! - [`serial`] and [`drive`]: the controller against a real TurtleBot2's serial ports.
 
 pub mod can_bridge;
 pub mod compare;
+pub mod cortex_m;
 pub mod drive;
+pub mod hil;
 pub mod infer;
 pub mod pil;
 pub mod serial;

@@ -4,10 +4,10 @@ use clap::{Parser, Subcommand};
 use controller::safety::SafetyConfig;
 use firmware_sim::serial::{KOBUKI_BAUD, Serial};
 use firmware_sim::sil::link::Faults;
-use firmware_sim::sil::realtime::{Devices, VirtualRobot};
+use firmware_sim::sil::realtime::{Devices, OutputFaults, VirtualRobot};
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
-use firmware_sim::{WeightsFile, compare, drive, infer, pil, synthetic, tools};
+use firmware_sim::{WeightsFile, compare, drive, hil, infer, pil, synthetic, tools};
 use std::io;
 use std::io::Read;
 use std::path::PathBuf;
@@ -113,6 +113,43 @@ enum Command {
         /// Seed of the scans.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Hardware in the loop, without hardware: build the STM32F405 board image
+    /// (firmware/board) with the weights, run it in qemu-system-arm's netduinoplus2 against
+    /// the virtual Kobuki and Hokuyo in real time on the fixed pairs of each map, and report
+    /// success / timeout / crash next to `trainer eval --safety-field` on the same pairs, the
+    /// instructions of every control period (p50, p99, max), deadline misses, resets, bytes,
+    /// flash and RAM. Exits non-zero when the image faulted, reset or stopped, or is over
+    /// its flash (512 KiB) or RAM (64 KiB) budget. Needs scripts/install-cortex-m-toolchain.sh.
+    Hil {
+        /// The policy embedded: an int8 weights file.
+        #[arg(long, default_value = "weights/default-int8.postcard")]
+        policy: PathBuf,
+        /// Maps (built-in names or YAML files), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
+        maps: Vec<String>,
+        /// Episodes per map (the first N evaluation pairs).
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+        /// Episodes run at once (each a QEMU and a virtual robot, mostly idle).
+        #[arg(long, default_value_t = 4)]
+        jobs: usize,
+        /// Time limit of an episode, s (the evaluation's: 1500 periods of 200 ms).
+        #[arg(long, default_value_t = 300.0)]
+        time_limit: f64,
+        /// Faults on what the devices send to the image, e.g. corrupt=0.001,drop=0.001
+        /// (probabilities per byte).
+        #[arg(long, default_value = "")]
+        faults: String,
+        /// Seed of the fault randomness.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Keep the laser silent (a lost link: the image must hold the base still).
+        #[arg(long)]
+        silent_laser: bool,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -277,6 +314,45 @@ fn stdin_bytes() -> Result<Vec<u8>, std::io::Error> {
     Ok(bytes)
 }
 
+fn print_hil(r: &hil::HilReport) {
+    for (name, m) in &r.maps {
+        let e = r.eval_maps.get(name).cloned().unwrap_or_default();
+        println!(
+            "{name}: {} episodes, success {:.1}% timeout {:.1}% crash {:.1}%  (trainer eval: {:.1}% / {:.1}% / {:.1}%)",
+            m.episodes,
+            100.0 * m.success,
+            100.0 * m.timeout,
+            100.0 * m.crash,
+            100.0 * e.success,
+            100.0 * e.timeout,
+            100.0 * e.crash
+        );
+    }
+    println!(
+        "overall: success {:.1}% (trainer eval {:.1}%), same outcome on {} of {} pairs",
+        100.0 * r.success,
+        100.0 * r.eval_success,
+        r.same_outcome,
+        r.episodes
+    );
+    println!(
+        "control periods: {}, instructions p50 {} p99 {} max {} (budget {}); deadline misses {}; resets {}; faults {}",
+        r.cycles,
+        r.cycle_instructions_p50,
+        r.cycle_instructions_p99,
+        r.cycle_instructions_max,
+        pil::CYCLE_INSTRUCTION_BUDGET,
+        r.deadline_misses,
+        r.watchdog_resets,
+        r.image_faults
+    );
+    println!(
+        "image: flash {} bytes, RAM {} bytes ({} stack); {:.0} s of episodes on the image's clock in {:.0} s of wall time",
+        r.flash_bytes, r.ram_bytes, r.stack_bytes, r.episode_seconds, r.wall_seconds
+    );
+    println!("bytes: {:?}", r.bytes);
+}
+
 fn print_pil(report: &pil::PilReport) {
     for (name, image) in [("int8", &report.int8), ("f32", &report.f32)] {
         let s = &image.stages;
@@ -416,7 +492,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         Command::Pil { policy, f32_policy, samples, seed, json } => {
-            let report = pil::run(&pil::PilSetup::default_for_repo(), &policy, &f32_policy, samples, seed)?;
+            let report = pil::run(
+                &firmware_sim::cortex_m::CortexM::default_for_repo(),
+                &policy,
+                &f32_policy,
+                samples,
+                seed,
+            )?;
             if json {
                 println!("{}", serde_json::to_string(&report)?);
             } else {
@@ -424,6 +506,34 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             if !report.within_budget {
                 return Err("the int8 image is not bit-exact or over a budget".into());
+            }
+        }
+        Command::Hil { policy, maps, episodes, jobs, time_limit, faults, seed, silent_laser, json } => {
+            let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
+                .map_err(|e| format!("--time-limit {time_limit}: {e}"))?;
+            let config = hil::HilConfig {
+                maps,
+                episodes,
+                jobs,
+                time_limit,
+                devices: Devices { kobuki: true, laser: !silent_laser },
+                faults: OutputFaults { faults: Faults::parse(&faults)?, seed },
+            };
+            let report = hil::run(&firmware_sim::cortex_m::CortexM::default_for_repo(), &policy, &config)?;
+            if json {
+                println!("{}", serde_json::to_string(&report)?);
+            } else {
+                print_hil(&report);
+            }
+            let broken = report.image_faults > 0
+                || report.watchdog_resets > 0
+                || report.image_exits > 0
+                || report.image_stalls > 0;
+            if broken {
+                return Err("the board image faulted, reset or stopped".into());
+            }
+            if report.flash_bytes > pil::FLASH_BUDGET || report.ram_bytes > pil::RAM_BUDGET {
+                return Err("the board image is over its flash or RAM budget".into());
             }
         }
         Command::Drive { kobuki, laser, policy, goal, time_limit, no_safety_field, json } => {

@@ -8,6 +8,7 @@
 //! virtual time) and SysTick on the 25 MHz core clock: one tick is 40 instructions, so each
 //! stage is exact to +/-40 instructions.
 
+use crate::cortex_m::{CortexM, CortexMError, err, sizes};
 use crate::sil::hokuyo::{self, VirtualHokuyo};
 use crate::sil::kobuki::VirtualKobuki;
 use crate::synthetic::{self, Sample};
@@ -117,62 +118,6 @@ pub struct PilReport {
     pub within_budget: bool,
 }
 
-/// Why the PIL stage could not run.
-#[derive(Debug)]
-pub struct PilError(pub String);
-
-impl std::fmt::Display for PilError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for PilError {}
-
-fn err(message: impl Into<String>) -> PilError {
-    PilError(message.into())
-}
-
-/// Where things are.
-#[derive(Clone, Debug)]
-pub struct PilSetup {
-    /// Repository root (holds `firmware/pil`).
-    pub repo: PathBuf,
-    /// Toolchain folder made by `scripts/install-cortex-m-toolchain.sh`.
-    pub toolchain: PathBuf,
-    /// Build folder.
-    pub target_dir: PathBuf,
-}
-
-impl PilSetup {
-    /// The repository this binary was built from and the toolchain in `CORTEX_M_HOME` (or
-    /// the installer's default).
-    pub fn default_for_repo() -> Self {
-        let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-        let toolchain = std::env::var_os("CORTEX_M_HOME").map(PathBuf::from).unwrap_or_else(|| {
-            let cache = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).unwrap_or_else(|| {
-                PathBuf::from(std::env::var_os("HOME").unwrap_or_default()).join(".cache")
-            });
-            cache.join("rinav/cortex-m")
-        });
-        let target_dir = repo.join("target/pil");
-        PilSetup { repo, toolchain, target_dir }
-    }
-
-    fn tool(&self, name: &str) -> Result<PathBuf, PilError> {
-        let path = self.toolchain.join("bin").join(name);
-        if path.exists() {
-            Ok(path)
-        } else {
-            Err(err(format!(
-                "{} not found: install the Cortex-M toolchain with scripts/install-cortex-m-toolchain.sh \
-                 (or set CORTEX_M_HOME)",
-                path.display()
-            )))
-        }
-    }
-}
-
 /// The embedded inputs: u32 count, then per sample 1080 f32 ranges and the f32 target.
 pub fn encode_inputs(samples: &[Sample]) -> Vec<u8> {
     let mut bytes = (samples.len() as u32).to_le_bytes().to_vec();
@@ -215,11 +160,11 @@ pub fn encode_cycles(samples: &[Sample]) -> Vec<u8> {
 const CYCLE_PERIOD_MS: u64 = 200;
 
 /// What the host's controller decides on the same bytes, cycle by cycle, as the image runs them.
-fn host_cycles(weights: &[u8], samples: &[Sample], cycles: &[u8]) -> Result<Vec<CycleCommand>, PilError> {
+fn host_cycles(weights: &[u8], samples: &[Sample], cycles: &[u8]) -> Result<Vec<CycleCommand>, CortexMError> {
     let policy = Policy::from_bytes(weights).map_err(|e| err(format!("weights: {e}")))?;
     let mut controller: controller::Controller<'_> = controller::Controller::new(policy);
     let mut rest = cycles;
-    let mut take = || -> Result<&[u8], PilError> {
+    let mut take = || -> Result<&[u8], CortexMError> {
         let (len, tail) = rest.split_first_chunk::<4>().ok_or_else(|| err("cycles truncated"))?;
         let len = u32::from_le_bytes(*len) as usize;
         let (record, tail) = tail.split_at_checked(len).ok_or_else(|| err("cycles truncated"))?;
@@ -256,10 +201,10 @@ struct Run {
 /// What a control cycle decided: the state's code and the base command (speed mm/s, radius mm).
 type CycleCommand = (u8, i16, i16);
 
-fn parse_run(text: &str) -> Result<Run, PilError> {
+fn parse_run(text: &str) -> Result<Run, CortexMError> {
     let mut run = Run::default();
     let mut done = false;
-    let number = |s: Option<&str>, what: &str| -> Result<u64, PilError> {
+    let number = |s: Option<&str>, what: &str| -> Result<u64, CortexMError> {
         s.and_then(|s| s.parse().ok())
             .ok_or_else(|| err(format!("bad {what} in the image's output:\n{text}")))
     };
@@ -305,37 +250,26 @@ fn parse_run(text: &str) -> Result<Run, PilError> {
 }
 
 fn build(
-    setup: &PilSetup,
+    setup: &CortexM,
     weights: &Path,
     inputs: &Path,
     cycles: &Path,
     kind: &str,
-) -> Result<PathBuf, PilError> {
-    let cargo = setup.tool("deb-cargo")?;
+) -> Result<PathBuf, CortexMError> {
     // One build folder for both images: the second build recompiles only the image crate.
-    let target_dir = &setup.target_dir;
-    let output = Command::new(cargo)
-        .args(["build", "--release", "--quiet"])
-        .current_dir(setup.repo.join("firmware/pil"))
-        .env("PIL_WEIGHTS", weights)
-        .env("PIL_INPUTS", inputs)
-        .env("PIL_CYCLES", cycles)
-        .env("CARGO_TARGET_DIR", target_dir)
-        .output()
-        .map_err(|e| err(format!("cannot run the Cortex-M cargo: {e}")))?;
-    if !output.status.success() {
-        let stderr = String::from_utf8_lossy(&output.stderr);
+    let env = [("PIL_WEIGHTS", weights), ("PIL_INPUTS", inputs), ("PIL_CYCLES", cycles)];
+    let folder = setup.build("pil", &env).map_err(|stderr| {
         let why = if stderr.contains(PANIC_CHECK_SYMBOL) {
             " (a panic is reachable in the controller's cycle: firmware/pil/src/bin/panic-check.rs)"
         } else {
             ""
         };
-        return Err(err(format!("building the {kind} images failed{why}:\n{stderr}")));
-    }
-    Ok(target_dir.join("thumbv7em-none-eabihf/release/pil-image"))
+        err(format!("building the {kind} images failed{why}:\n{stderr}"))
+    })?;
+    Ok(folder.join("pil-image"))
 }
 
-fn run_qemu(setup: &PilSetup, elf: &Path) -> Result<String, PilError> {
+fn run_qemu(setup: &CortexM, elf: &Path) -> Result<String, CortexMError> {
     let mut child = Command::new(setup.tool("qemu-system-arm")?)
         .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
         .args(["-semihosting-config", "enable=on,target=native", "-icount", "shift=0", "-kernel"])
@@ -366,29 +300,8 @@ fn run_qemu(setup: &PilSetup, elf: &Path) -> Result<String, PilError> {
     Ok(out)
 }
 
-/// (flash without the inputs, RAM without the stack) from `arm-none-eabi-size -A`.
-fn sizes(setup: &PilSetup, elf: &Path, inputs_len: u64) -> Result<(u64, u64), PilError> {
-    let out = Command::new(setup.tool("arm-none-eabi-size")?)
-        .arg("-A")
-        .arg(elf)
-        .output()
-        .map_err(|e| err(format!("cannot run arm-none-eabi-size: {e}")))?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    let size_of = |name: &str| {
-        text.lines()
-            .find_map(|l| {
-                let mut w = l.split_whitespace();
-                (w.next() == Some(name)).then(|| w.next().and_then(|s| s.parse::<u64>().ok())).flatten()
-            })
-            .unwrap_or(0)
-    };
-    let flash = size_of(".vector_table") + size_of(".text") + size_of(".rodata") + size_of(".data");
-    let ram = size_of(".data") + size_of(".bss") + size_of(".uninit");
-    Ok((flash.saturating_sub(inputs_len), ram))
-}
-
 /// The host's outputs on the same samples, as bits.
-fn host_outputs(weights: &[u8], samples: &[Sample]) -> Result<Vec<(u32, u32)>, PilError> {
+fn host_outputs(weights: &[u8], samples: &[Sample]) -> Result<Vec<(u32, u32)>, CortexMError> {
     let policy = Policy::from_bytes(weights).map_err(|e| err(format!("weights: {e}")))?;
     let mut ws = DefaultWorkspace::new();
     samples
@@ -406,12 +319,12 @@ fn mean(values: impl Iterator<Item = u64>, n: usize) -> u64 {
 }
 
 fn measure(
-    setup: &PilSetup,
+    setup: &CortexM,
     weights: &Path,
     (inputs, cycles): (&Path, &Path),
     samples: &[Sample],
     kind: &str,
-) -> Result<ImageReport, PilError> {
+) -> Result<ImageReport, CortexMError> {
     let bytes = std::fs::read(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
     let cycle_bytes = std::fs::read(cycles).map_err(|e| err(format!("{}: {e}", cycles.display())))?;
     let elf = build(setup, weights, inputs, cycles, kind)?;
@@ -430,7 +343,8 @@ fn measure(
     let total = observe + layer_means.iter().sum::<u64>();
     let inputs_len = std::fs::metadata(inputs).map(|m| m.len()).unwrap_or(0);
     let cycles_len = cycle_bytes.len() as u64;
-    let (flash, ram) = sizes(setup, &elf, inputs_len + cycles_len)?;
+    let (flash, ram) = sizes(setup, &elf)?;
+    let flash = flash.saturating_sub(inputs_len + cycles_len);
     if run.cycles.len() != samples.len() {
         return Err(err(format!("the image ran {} of {} control cycles", run.cycles.len(), samples.len())));
     }
@@ -454,12 +368,12 @@ fn measure(
 
 /// Builds and runs both images on `count` synthetic samples from `seed`.
 pub fn run(
-    setup: &PilSetup,
+    setup: &CortexM,
     int8: &Path,
     f32: &Path,
     count: usize,
     seed: u64,
-) -> Result<PilReport, PilError> {
+) -> Result<PilReport, CortexMError> {
     for (path, kind) in [(int8, NumericKind::Int8), (f32, NumericKind::F32)] {
         let bytes = std::fs::read(path).map_err(|e| err(format!("{}: {e}", path.display())))?;
         let numeric = Policy::from_bytes(&bytes)
@@ -472,10 +386,11 @@ pub fn run(
         }
     }
     let samples = synthetic::samples(count, seed);
-    std::fs::create_dir_all(&setup.target_dir).map_err(|e| err(e.to_string()))?;
-    let inputs = setup.target_dir.join("inputs.bin");
+    let pil_dir = setup.target_dir.join("pil");
+    std::fs::create_dir_all(&pil_dir).map_err(|e| err(e.to_string()))?;
+    let inputs = pil_dir.join("inputs.bin");
     navsim::files::write_atomically(&inputs, &encode_inputs(&samples)).map_err(|e| err(e.to_string()))?;
-    let cycles = setup.target_dir.join("cycles.bin");
+    let cycles = pil_dir.join("cycles.bin");
     navsim::files::write_atomically(&cycles, &encode_cycles(&samples)).map_err(|e| err(e.to_string()))?;
     let absolute = |p: &Path| std::fs::canonicalize(p).map_err(|e| err(format!("{}: {e}", p.display())));
     let files = (inputs.as_path(), cycles.as_path());

@@ -12,6 +12,8 @@
 //! | 0x123 | status / heartbeat | controller -> host | 8: state (u8), safety flags (u8), sequence (u8), reserved (u8, 0), distance to goal cm (u16, 65535 = none), cycle compute time in 0.1 ms (u16) |
 //! | 0x124 | cycle timing | controller -> host | 8: busy core-clock cycles of the last control period (u32), deadline misses so far (u16), sequence (u8), received bytes lost so far (u8, saturating) |
 //! | 0x125 | boot | controller -> host | 2: reset cause (u8, [`ResetCause`] bits), clock source (u8, [`ClockSource`]) |
+//! | 0x126 | memory | controller -> host | 4: stack high-water mark, bytes (u32) |
+//! | 0x127 | clock | controller -> host | 4: uptime, ms (u32), every 20 ms |
 //! | 0x128 | Kobuki tunnel to the base | host -> base | 1..8: sequence (u8), then 0..7 bytes of the serial stream |
 //! | 0x129 | Kobuki tunnel from the base | base -> host | 1..8: as 0x128 |
 //!
@@ -37,6 +39,10 @@ pub const STATUS_ID: u16 = 0x123;
 pub const TIMING_ID: u16 = 0x124;
 /// Identifier of the boot frame.
 pub const BOOT_ID: u16 = 0x125;
+/// Identifier of the memory frame.
+pub const MEMORY_ID: u16 = 0x126;
+/// Identifier of the clock frame.
+pub const CLOCK_ID: u16 = 0x127;
 /// Identifier of the tunnel towards the base.
 pub const TUNNEL_TO_BASE_ID: u16 = 0x128;
 /// Identifier of the tunnel from the base.
@@ -175,6 +181,21 @@ impl Status {
     }
 }
 
+/// The controller's memory use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Memory {
+    /// Deepest stack use so far, bytes.
+    pub stack_bytes: u32,
+}
+
+/// The controller's clock, for a host that time-stamps what it receives or (the HIL) runs
+/// simulated devices on the controller's time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Clock {
+    /// Milliseconds since the controller started (wraps after 49 days).
+    pub uptime_ms: u32,
+}
+
 /// A piece of the Kobuki serial stream.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TunnelChunk {
@@ -206,6 +227,10 @@ pub enum Message {
     Timing(Timing),
     /// 0x125.
     Boot(Boot),
+    /// 0x126.
+    Memory(Memory),
+    /// 0x127.
+    Clock(Clock),
     /// 0x128.
     TunnelToBase(TunnelChunk),
     /// 0x129.
@@ -355,6 +380,14 @@ pub fn encode<F: Frame>(message: &Message) -> Result<F, CanError> {
             data[1] = b.clock.code();
             (BOOT_ID, 2)
         }
+        Message::Memory(m) => {
+            data[..4].copy_from_slice(&m.stack_bytes.to_le_bytes());
+            (MEMORY_ID, 4)
+        }
+        Message::Clock(c) => {
+            data[..4].copy_from_slice(&c.uptime_ms.to_le_bytes());
+            (CLOCK_ID, 4)
+        }
         Message::TunnelToBase(t) | Message::TunnelFromBase(t) => {
             data[0] = t.sequence;
             let bytes = t.data();
@@ -437,6 +470,14 @@ pub fn decode<F: Frame>(frame: &F) -> Result<Message, CanError> {
                 _ => return Err(CanError::Value { id }),
             };
             Ok(Message::Boot(Boot { reset: ResetCause(data.first().copied().unwrap_or(0)), clock }))
+        }
+        MEMORY_ID => {
+            exact(4)?;
+            Ok(Message::Memory(Memory { stack_bytes: u32::from_le_bytes(le32(data, 0)) }))
+        }
+        CLOCK_ID => {
+            exact(4)?;
+            Ok(Message::Clock(Clock { uptime_ms: u32::from_le_bytes(le32(data, 0)) }))
         }
         TUNNEL_TO_BASE_ID | TUNNEL_FROM_BASE_ID => {
             let Some((&sequence, rest)) = data.split_first() else {
@@ -569,7 +610,19 @@ mod tests {
             (f.id, f.data.as_slice()),
             (Id::Standard(StandardId::new(0x125).unwrap()), &[0b1010, 2][..])
         );
+        let f: MockFrame = encode(&Message::Memory(Memory { stack_bytes: 0x1234 })).unwrap();
+        assert_eq!(
+            (f.id, f.data.as_slice()),
+            (Id::Standard(StandardId::new(0x126).unwrap()), &[0x34, 0x12, 0, 0][..])
+        );
+        let f: MockFrame = encode(&Message::Clock(Clock { uptime_ms: 0x0A0B_0C0D })).unwrap();
+        assert_eq!(
+            (f.id, f.data.as_slice()),
+            (Id::Standard(StandardId::new(0x127).unwrap()), &[0x0D, 0x0C, 0x0B, 0x0A][..])
+        );
         for m in [
+            Message::Clock(Clock { uptime_ms: 0x0A0B_0C0D }),
+            Message::Memory(Memory { stack_bytes: 0x1234 }),
             Message::Goal(Goal { x_mm: 1500, y_mm: -2 }),
             Message::BaseCommand(c),
             Message::Status(s),

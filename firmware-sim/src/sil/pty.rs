@@ -8,7 +8,7 @@
 
 use crate::serial::{KOBUKI_BAUD, check, configure_raw, read_available, write_all_nonblocking};
 use std::fs::File;
-use std::io::{self, Read};
+use std::io::{self, Read, Write};
 use std::os::fd::{AsRawFd, FromRawFd};
 use std::time::{Duration, Instant};
 
@@ -92,6 +92,22 @@ impl PtyPair {
     pub fn device_send(&mut self, bytes: &[u8]) -> io::Result<()> {
         self.to_slave += bytes.len();
         Self::write(&mut self.master, bytes)
+    }
+
+    /// The device writes what the line takes now, without waiting; returns the bytes it did
+    /// not take (lost, as on a serial line whose reader is too slow).
+    pub fn device_send_available(&mut self, bytes: &[u8]) -> io::Result<usize> {
+        let mut rest = bytes;
+        while !rest.is_empty() {
+            match self.master.file.write(rest) {
+                Ok(0) => break,
+                Ok(n) => rest = rest.get(n..).unwrap_or(&[]),
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(rest.len())
     }
 
     /// The firmware writes (to the device).

@@ -1,24 +1,28 @@
 //! The virtual Kobuki and Hokuyo in real time, on pseudo-terminals: what a driver in another
-//! thread or process (`firmware-sim drive`) opens as its base and laser ports when no robot
-//! is at hand. The devices and the world are the SIL's (`sil::kobuki`, `sil::hokuyo`); only
-//! the clock differs: here it is the wall clock, read every [`TICK`].
+//! thread or process (`firmware-sim drive`, or the board image in QEMU) opens as its base and
+//! laser ports when no robot is at hand. The devices and the world are the SIL's
+//! (`sil::kobuki`, `sil::hokuyo`); only the clock differs: the wall clock, read every
+//! [`TICK`], or a clock someone else keeps ([`Pace::External`]: the HIL's image's uptime).
 
 use super::hokuyo::VirtualHokuyo;
 use super::kobuki::VirtualKobuki;
+use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
 use super::run::base_commands;
 use kobuki_protocol::{PacketFinder, Resync};
 use navsim::sim::robot::Pose;
 use navsim::sim::world::World;
 use std::io;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 /// The devices' time step: the SIL's 5 ms, a divisor of the 20 ms feedback and 25 ms scan
 /// periods.
 const TICK: Duration = Duration::from_millis(5);
+/// How often an external clock is read.
+const EXTERNAL_POLL: Duration = Duration::from_millis(1);
 
 /// What the virtual robot went through.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,6 +39,21 @@ pub struct RobotLog {
     pub feedback_bytes: usize,
     /// Scan bytes sent to the driver.
     pub scan_bytes: usize,
+    /// What the fault links did to the devices' output (base, laser).
+    pub faults: [LinkStats; 2],
+    /// Output bytes the lines did not take because the driver read too slowly.
+    pub overrun_bytes: usize,
+}
+
+/// The robot as it is now, for a harness that judges an episode while it runs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Live {
+    /// The pose, map frame.
+    pub pose: Pose,
+    /// Whether the robot has stalled against an obstacle.
+    pub crashed: bool,
+    /// Base control commands received so far.
+    pub commands: usize,
 }
 
 /// Which devices answer.
@@ -60,21 +79,67 @@ pub struct VirtualRobot {
     /// The laser's port.
     pub laser_path: String,
     stop: Arc<AtomicBool>,
+    live: Arc<Mutex<Live>>,
     thread: JoinHandle<io::Result<RobotLog>>,
 }
 
+/// What the devices' time follows.
+#[derive(Clone, Debug, Default)]
+pub enum Pace {
+    /// The wall clock, from the start.
+    #[default]
+    Wall,
+    /// Milliseconds stored here by someone else (read every millisecond of wall time); the
+    /// devices never run ahead of it.
+    External(Arc<AtomicU64>),
+}
+
+/// How the virtual robot runs.
+#[derive(Clone, Debug, Default)]
+pub struct RobotOptions {
+    /// The devices that answer.
+    pub devices: Devices,
+    /// Faults on what they send.
+    pub faults: OutputFaults,
+    /// Their clock.
+    pub pace: Pace,
+}
+
+/// Faults on the devices' output: what the driver receives (the same model as the SIL's
+/// links, without latency: the wall clock already has its own).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OutputFaults {
+    /// Fault model of both devices' output.
+    pub faults: Faults,
+    /// Seed of the fault randomness.
+    pub seed: u64,
+}
+
 impl VirtualRobot {
-    /// Starts a robot at `start` (map frame) in `world`, with the devices that answer.
+    /// Starts a robot at `start` (map frame) in `world`, with the devices that answer, on the
+    /// wall clock.
     pub fn start(world: World, start: Pose, devices: Devices) -> io::Result<Self> {
+        Self::start_with(world, start, RobotOptions { devices, ..RobotOptions::default() })
+    }
+
+    /// As [`start`](Self::start), with faults on what the devices send and a clock of choice.
+    pub fn start_with(world: World, start: Pose, options: RobotOptions) -> io::Result<Self> {
         let mut kobuki_pty = PtyPair::open()?;
         let mut laser_pty = PtyPair::open()?;
         let (kobuki_path, laser_path) = (kobuki_pty.path.clone(), laser_pty.path.clone());
         let stop = Arc::new(AtomicBool::new(false));
-        let stop_flag = Arc::clone(&stop);
+        let live = Arc::new(Mutex::new(Live { pose: start, ..Live::default() }));
+        let (stop_flag, live_state) = (Arc::clone(&stop), Arc::clone(&live));
         let thread = std::thread::spawn(move || {
-            run(&world, start, devices, &mut kobuki_pty, &mut laser_pty, &stop_flag)
+            let ptys = (&mut kobuki_pty, &mut laser_pty);
+            run(&world, start, &options, ptys, &stop_flag, &live_state)
         });
-        Ok(VirtualRobot { kobuki_path, laser_path, stop, thread })
+        Ok(VirtualRobot { kobuki_path, laser_path, stop, live, thread })
+    }
+
+    /// The robot now.
+    pub fn live(&self) -> Live {
+        *self.live.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
     /// Whether the thread has ended (only on a pty failure before [`stop`](Self::stop)).
@@ -93,11 +158,12 @@ impl VirtualRobot {
 /// reader (the driver not started yet, or stalled) overruns the same way.
 const UNREAD_LIMIT: usize = 4096;
 
-fn send(pty: &mut PtyPair, bytes: &[u8]) -> io::Result<()> {
+/// Sends what the line takes; returns the bytes lost.
+fn send(pty: &mut PtyPair, bytes: &[u8]) -> io::Result<usize> {
     if bytes.is_empty() || pty.pending_for_firmware()? > UNREAD_LIMIT {
-        return Ok(());
+        return Ok(bytes.len());
     }
-    pty.device_send(bytes)
+    pty.device_send_available(bytes)
 }
 
 fn receive(pty: &mut PtyPair, out: &mut Vec<u8>) -> io::Result<usize> {
@@ -111,11 +177,12 @@ fn receive(pty: &mut PtyPair, out: &mut Vec<u8>) -> io::Result<usize> {
 fn run(
     world: &World,
     start: Pose,
-    devices: Devices,
-    kobuki_pty: &mut PtyPair,
-    laser_pty: &mut PtyPair,
+    options: &RobotOptions,
+    (kobuki_pty, laser_pty): (&mut PtyPair, &mut PtyPair),
     stop: &AtomicBool,
+    live: &Mutex<Live>,
 ) -> io::Result<RobotLog> {
+    let (devices, faults) = (options.devices, options.faults);
     let caster = world.caster();
     let mut base = VirtualKobuki::new(start);
     let mut laser = VirtualHokuyo::default();
@@ -127,7 +194,12 @@ fn run(
         laser_input: Vec::new(),
         feedback_bytes: 0,
         scan_bytes: 0,
+        faults: [LinkStats::default(); 2],
+        overrun_bytes: 0,
     };
+    let link = |k: u64| Link::new(faults.faults, faults.seed.wrapping_mul(2).wrapping_add(k));
+    let (mut base_link, mut laser_link) = (link(0), link(1));
+    let mut faulty = Vec::new();
     let mut buffer = Vec::new();
     let started = Instant::now();
     let mut ticks = 0u32;
@@ -135,7 +207,10 @@ fn run(
         // One more pass after the stop request, so that what the driver sent last (its stop
         // command) is taken.
         let last_pass = stop.load(Ordering::Relaxed);
-        let now_ms = started.elapsed().as_millis() as u64;
+        let now_ms = match &options.pace {
+            Pace::Wall => started.elapsed().as_millis() as u64,
+            Pace::External(clock) => clock.load(Ordering::Relaxed),
+        };
         buffer.clear();
         receive(kobuki_pty, &mut buffer)?;
         if devices.kobuki {
@@ -145,7 +220,10 @@ fn run(
             });
             base.advance(now_ms, caster);
             log.feedback_bytes += base.output.len();
-            send(kobuki_pty, &base.output)?;
+            faulty.clear();
+            base_link.send(&base.output, now_ms);
+            base_link.receive(now_ms, &mut faulty);
+            log.overrun_bytes += send(kobuki_pty, &faulty)?;
             base.output.clear();
         }
         buffer.clear();
@@ -155,18 +233,29 @@ fn run(
             laser.receive(&buffer, now_ms);
             laser.advance(now_ms, caster, base.pose);
             log.scan_bytes += laser.output.len();
-            send(laser_pty, &laser.output)?;
+            faulty.clear();
+            laser_link.send(&laser.output, now_ms);
+            laser_link.receive(now_ms, &mut faulty);
+            log.overrun_bytes += send(laser_pty, &faulty)?;
             laser.output.clear();
         }
+        *live.lock().unwrap_or_else(PoisonError::into_inner) =
+            Live { pose: base.pose, crashed: base.crashed, commands: log.commands.len() };
         if last_pass {
             break;
         }
-        ticks += 1;
-        if let Some(wait) = (TICK * ticks).checked_sub(started.elapsed()) {
-            std::thread::sleep(wait);
+        match options.pace {
+            Pace::Wall => {
+                ticks += 1;
+                if let Some(wait) = (TICK * ticks).checked_sub(started.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+            }
+            Pace::External(_) => std::thread::sleep(EXTERNAL_POLL),
         }
     }
     log.pose = base.pose;
     log.crashed = base.crashed;
+    log.faults = [base_link.stats, laser_link.stats];
     Ok(log)
 }

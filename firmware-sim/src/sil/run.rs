@@ -94,6 +94,14 @@ pub(crate) fn base_commands(finder: &mut PacketFinder, bytes: &[u8], mut on_comm
     });
 }
 
+/// The pair's target in the odometry frame, whose origin is the start pose: the goal a
+/// controller that has just started there is given.
+pub fn goal_in_start_frame(pair: &Pair) -> [f32; 2] {
+    let [sx, sy, st] = pair.start;
+    let (dx, dy) = (pair.target[0] - sx, pair.target[1] - sy);
+    [(st.cos() * dx + st.sin() * dy) as f32, (-st.sin() * dx + st.cos() * dy) as f32]
+}
+
 fn add(a: LinkStats, b: LinkStats) -> LinkStats {
     LinkStats { sent: a.sent + b.sent, corrupted: a.corrupted + b.corrupted, dropped: a.dropped + b.dropped }
 }
@@ -132,11 +140,8 @@ pub fn run_episode(
         LinkKind::Pty => (Some(PtyPair::open()?), Some(PtyPair::open()?)),
     };
 
-    // The goal in the odometry frame, whose origin is the start pose.
-    let [sx, sy, st] = pair.start;
-    let (dx, dy) = (pair.target[0] - sx, pair.target[1] - sy);
-    controller
-        .set_goal(Some([(st.cos() * dx + st.sin() * dy) as f32, (-st.sin() * dx + st.cos() * dy) as f32]));
+    controller.set_goal(Some(goal_in_start_frame(&pair)));
+    let [sx, sy, _] = pair.start;
     let mut command = [0u8; 64];
     let n = laser_start(&mut command).unwrap_or(0);
     laser_down.send(&command[..n], 0);

@@ -16,11 +16,11 @@
 //! APB1's 42 MHz) carries one scan in 67 ms, a third of the period. A scan every 25 ms (40 Hz)
 //! would need 1.34 Mbit/s, so the laser is asked for one scan in eight (interval 7).
 //!
-//! The loop: interrupts fill the receive rings; the main loop sleeps until an interrupt
-//! (SysTick at 1 kHz at the latest), then feeds every received byte to the controller, answers
+//! The loop: interrupts fill the receive rings; the main loop sleeps until an interrupt and,
+//! once per millisecond of SysTick, feeds every received byte to the controller, answers
 //! each Kobuki feedback packet with the current command, and runs the control cycle when it
 //! is due (every 200 ms). Each cycle feeds the watchdog and sends the heartbeat and the cycle
-//! timing to the host. A link that falls silent trips the supervisor's stale-feedback or
+//! timing to the host; the uptime goes to the host every 20 ms. A link that falls silent trips the supervisor's stale-feedback or
 //! stale-scan stop; a silent laser is also asked to start again every second. A panic sends
 //! the base a stop, then waits for the watchdog's reset.
 #![no_std]
@@ -29,10 +29,11 @@
 mod clock;
 mod host;
 mod serial;
+mod stack;
 mod time;
 mod watchdog;
 
-use controller::can::{Boot, Message, Status, Timing};
+use controller::can::{Boot, Clock, Memory, Message, Status, Timing};
 use controller::{Controller, FIVE_HZ_INTERVAL, PERIOD_MS, laser_start_every};
 use core::mem::MaybeUninit;
 use cortex_m_rt::{entry, exception};
@@ -67,6 +68,13 @@ const LASER_RESTART_MS: u64 = 1000;
 /// A control cycle later than this after the previous one is a deadline miss: a tenth of a
 /// period of slack.
 const LATE_CYCLE_MS: u64 = PERIOD_MS + PERIOD_MS / 10;
+/// Milliseconds between two clock frames: the Kobuki's feedback period, so that a host
+/// running simulated devices on this clock (`firmware-sim hil`) can keep them within one
+/// feedback packet of it.
+const CLOCK_PERIOD_MS: u64 = 20;
+/// Control cycles between two memory reports (5 s). The report's scan of the painted RAM
+/// (about 0.1 M cycles) runs after the cycle's timing is taken, outside the budget.
+const MEMORY_REPORT_CYCLES: u8 = 25;
 /// State code of the heartbeat after a fault (outside `controller::State`'s codes).
 const FAULT_STATE: u8 = 0xFF;
 
@@ -129,6 +137,7 @@ fn halt() -> ! {
 
 #[entry]
 fn main() -> ! {
+    stack::paint();
     let (Some(dp), Some(mut cp)) = (pac::Peripherals::take(), cortex_m::Peripherals::take()) else { halt() };
     let reset = clock::reset_cause(&dp.RCC);
     let clocks = clock::bring_up(&dp.RCC, &dp.FLASH);
@@ -161,10 +170,20 @@ fn main() -> ! {
     let (mut busy, mut misses, mut sequence) = (0u64, 0u16, 0u8);
     let mut last_cycle_ms = None::<u64>;
     let period_cycles = u64::from(time::cycles_per_ms()) * PERIOD_MS;
+    let mut last_pass_ms = None::<u64>;
+    let mut next_clock_ms = 0u64;
     loop {
         time::sleep();
         let start = time::now_cycles();
         let now = time::now_ms();
+        // One pass per millisecond: a byte that wakes the core within the millisecond of the
+        // last pass waits in its ring for the next SysTick, so the per-pass work is paid once
+        // per millisecond (about 50 laser bytes at 500000 baud), not once per byte.
+        if last_pass_ms == Some(now) {
+            busy = busy.saturating_add(time::now_cycles().saturating_sub(start));
+            continue;
+        }
+        last_pass_ms = Some(now);
         loop {
             let n = KOBUKI.read(&mut kobuki_in);
             if n == 0 {
@@ -192,6 +211,10 @@ fn main() -> ! {
                     None => {}
                 }
             }
+        }
+        if now >= next_clock_ms {
+            send_to_host(&Message::Clock(Clock { uptime_ms: now as u32 }));
+            next_clock_ms = now - now % CLOCK_PERIOD_MS + CLOCK_PERIOD_MS;
         }
         let scans = controller.counters().scans;
         if scans != scans_seen {
@@ -225,6 +248,9 @@ fn main() -> ! {
             .fold(0u32, |a, b| a.saturating_add(*b));
         let lost_bytes = u8::try_from(lost).unwrap_or(u8::MAX);
         send_to_host(&Message::Timing(Timing { busy_cycles, deadline_misses: misses, sequence, lost_bytes }));
+        if sequence % MEMORY_REPORT_CYCLES == 0 {
+            send_to_host(&Message::Memory(Memory { stack_bytes: stack::high_water() }));
+        }
         sequence = sequence.wrapping_add(1);
         busy = 0;
         pump_all();

@@ -1,0 +1,294 @@
+//! `firmware-sim hil`: hardware in the loop, without hardware. Builds the board image
+//! (`firmware/board`) with the weights given, runs it in `qemu-system-arm -M netduinoplus2`
+//! (an STM32F405 with its USARTs modelled) against the virtual Kobuki and Hokuyo on the fixed
+//! evaluation pairs of each map ([`episode`]), and reports the outcomes next to `trainer eval`'s
+//! on the same pairs (with the laser safety field, as the image runs it), the bytes exchanged,
+//! the cost of every control period in instructions, deadline misses, resets, flash and RAM.
+//!
+//! Instructions: the image counts busy core-clock cycles with SysTick; QEMU clocks the
+//! netduinoplus2 at 168 MHz and, under `-icount shift=0`, runs one instruction per nanosecond,
+//! so an instruction is 0.168 cycles of that count.
+
+pub mod episode;
+pub mod telemetry;
+
+use crate::cortex_m::{CortexM, CortexMError, err, sizes};
+use crate::sil::realtime::{Devices, OutputFaults};
+use controller::can::ClockSource;
+use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
+use navsim::maps::resolve_map;
+use navsim::pairs::{self, Pair};
+use navsim::sim::env::{EVALUATION_TIMEOUT, Env, EpisodeConfig, Outcome};
+use navsim::sim::world::World;
+use policy_core::Policy;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Core-clock cycles per instruction under QEMU: 168 MHz x 1 ns.
+const CYCLES_PER_INSTRUCTION: f64 = 0.168;
+/// The evaluation's time limit: 1500 control periods of 200 ms.
+pub const EVALUATION_LIMIT: Duration =
+    Duration::from_millis(EVALUATION_TIMEOUT as u64 * controller::PERIOD_MS);
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct HilConfig {
+    /// Maps (built-in names or YAML files).
+    pub maps: Vec<String>,
+    /// Episodes per map: its first evaluation pairs.
+    pub episodes: usize,
+    /// Episodes run at the same time (each a QEMU and a virtual robot, mostly idle).
+    pub jobs: usize,
+    /// Time limit of an episode.
+    pub time_limit: Duration,
+    /// The devices that answer.
+    pub devices: Devices,
+    /// Faults on what the devices send.
+    pub faults: OutputFaults,
+}
+
+impl Default for HilConfig {
+    fn default() -> Self {
+        HilConfig {
+            maps: vec!["maze".into(), "clutter".into()],
+            episodes: 100,
+            jobs: 4,
+            time_limit: EVALUATION_LIMIT,
+            devices: Devices::default(),
+            faults: OutputFaults::default(),
+        }
+    }
+}
+
+/// Outcome shares.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Outcomes {
+    /// Episodes.
+    pub episodes: usize,
+    /// Fractions of 1.
+    pub success: f64,
+    /// Fractions of 1.
+    pub timeout: f64,
+    /// Fractions of 1.
+    pub crash: f64,
+}
+
+fn shares(outcomes: &[Outcome]) -> Outcomes {
+    let n = outcomes.len().max(1) as f64;
+    let share = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count() as f64 / n;
+    Outcomes {
+        episodes: outcomes.len(),
+        success: share(Outcome::Success),
+        timeout: share(Outcome::Timeout),
+        crash: share(Outcome::Crash),
+    }
+}
+
+/// Bytes that crossed the image's ports.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Bytes {
+    /// Kobuki feedback into the image (USART1).
+    pub kobuki_in: u64,
+    /// Base commands out of the image, as packets received by the base.
+    pub kobuki_commands: u64,
+    /// Laser scans into the image (USART2).
+    pub laser_in: u64,
+    /// SCIP commands out of the image.
+    pub laser_out: u64,
+    /// Goal lines into the image (USART3).
+    pub host_in: u64,
+    /// Heartbeat lines out of the image.
+    pub host_out: u64,
+    /// Bytes the fault model corrupted or dropped on the way in.
+    pub faulted: u64,
+    /// Received bytes the image reports lost (rings full, line errors).
+    pub lost_in_image: u64,
+    /// Device bytes the lines did not take (the image's side read too slowly).
+    pub overrun: u64,
+}
+
+/// The `hil` report.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct HilReport {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Fractions of 1 over all episodes.
+    pub success: f64,
+    /// Fractions of 1.
+    pub timeout: f64,
+    /// Fractions of 1.
+    pub crash: f64,
+    /// `trainer eval --safety-field` on the same pairs: success.
+    pub eval_success: f64,
+    /// Its timeouts.
+    pub eval_timeout: f64,
+    /// Its crashes.
+    pub eval_crash: f64,
+    /// Pairs where the image and `trainer eval` ended the same way.
+    pub same_outcome: usize,
+    /// Per map: the image's outcomes.
+    pub maps: BTreeMap<String, Outcomes>,
+    /// Per map: `trainer eval`'s.
+    pub eval_maps: BTreeMap<String, Outcomes>,
+    /// Control periods measured.
+    pub cycles: usize,
+    /// Instructions of a control period's work (every byte received, the cycle, the frames
+    /// sent): median.
+    pub cycle_instructions_p50: u64,
+    /// 99th percentile.
+    pub cycle_instructions_p99: u64,
+    /// Largest.
+    pub cycle_instructions_max: u64,
+    /// Late or overrun control cycles, as the image counts them.
+    pub deadline_misses: u64,
+    /// Boots after the first within an episode (QEMU models no watchdog: any reset counts).
+    pub watchdog_resets: usize,
+    /// Heartbeats with the image's fault state (its panic handler ran).
+    pub image_faults: u64,
+    /// Episodes at whose end QEMU had exited (the image must never stop).
+    pub image_exits: usize,
+    /// Episodes in which the image's clock stopped (a hang).
+    pub image_stalls: usize,
+    /// Time the episodes took on the image's clock, s (their sum).
+    pub episode_seconds: f64,
+    /// Flash of the image: code, weights, initial data.
+    pub flash_bytes: u64,
+    /// RAM of the image: statics and the deepest stack reported.
+    pub ram_bytes: u64,
+    /// Of which stack.
+    pub stack_bytes: u64,
+    /// Bytes exchanged.
+    pub bytes: Bytes,
+    /// Wall time of the run, s.
+    pub wall_seconds: f64,
+}
+
+/// Builds the board image with `weights` embedded; returns its path.
+pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf, CortexMError> {
+    let weights = std::fs::canonicalize(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
+    let folder = setup
+        .build("board", &[("BOARD_WEIGHTS", &weights)])
+        .map_err(|stderr| err(format!("building the board image failed:\n{stderr}")))?;
+    Ok(image_in(&folder))
+}
+
+/// `trainer eval --safety-field` on one pair.
+fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
+    let config = EpisodeConfig::evaluation();
+    let field = trainer::eval::safety_field_for(&config.laser);
+    let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
+    trainer::eval::run_policy(policy, &mut env, pair, Some(&field)).outcome
+}
+
+fn percentile(sorted: &[u64], p: f64) -> u64 {
+    sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0)
+}
+
+/// Runs the HIL on `config.maps` with the weights file `weights`.
+pub fn run(setup: &CortexM, weights: &Path, config: &HilConfig) -> Result<HilReport, CortexMError> {
+    let started = Instant::now();
+    let bytes = std::fs::read(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
+    let policy = Policy::from_bytes(&bytes).map_err(|e| err(format!("{}: {e}", weights.display())))?;
+    let image = build_image(setup, weights)?;
+    let (flash_bytes, statics) = sizes(setup, &image)?;
+    let episode_setup = EpisodeSetup {
+        qemu: setup.tool("qemu-system-arm")?,
+        image,
+        devices: config.devices,
+        faults: config.faults,
+        time_limit: config.time_limit,
+    };
+    let mut work: Vec<(String, World, Pair)> = Vec::new();
+    for name in &config.maps {
+        let map = resolve_map(name).map_err(|e| err(format!("{name}: {e}")))?;
+        let world = World::new(map.name.clone(), map.grid);
+        let pairs = pairs::evaluation_set(name, &world).map_err(|e| err(format!("{name}: {e}")))?;
+        work.extend(pairs.into_iter().take(config.episodes).map(|p| (name.clone(), world.clone(), p)));
+    }
+    let next = AtomicUsize::new(0);
+    let results: Vec<Result<(usize, HilEpisode), CortexMError>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..config.jobs.clamp(1, work.len().max(1)))
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some((_, world, pair)) = work.get(k) else { break };
+                        done.push(run_episode(&episode_setup, world.clone(), *pair).map(|e| (k, e)));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers.into_iter().flat_map(|w| w.join().unwrap_or_default()).collect()
+    });
+    let mut episodes: Vec<(usize, HilEpisode)> = results.into_iter().collect::<Result<_, _>>()?;
+    episodes.sort_by_key(|(k, _)| *k);
+    if let Some((_, e)) =
+        episodes.iter().find(|(_, e)| e.telemetry.boots.first() != Some(&ClockSource::Unmodelled))
+    {
+        return Err(err(format!(
+            "the image booted on {:?}, not QEMU's unmodelled clock: its cycle counts are not instructions",
+            e.telemetry.boots.first()
+        )));
+    }
+
+    let mut report = HilReport { flash_bytes, ..HilReport::default() };
+    let mut by_map: BTreeMap<String, (Vec<Outcome>, Vec<Outcome>)> = BTreeMap::new();
+    for (k, episode) in &episodes {
+        let Some((name, world, pair)) = work.get(*k) else { continue };
+        let eval = eval_outcome(&policy, world, *pair);
+        report.same_outcome += usize::from(eval == episode.outcome);
+        let entry = by_map.entry(name.clone()).or_default();
+        entry.0.push(episode.outcome);
+        entry.1.push(eval);
+    }
+    let all: Vec<Outcome> = episodes.iter().map(|(_, e)| e.outcome).collect();
+    let all_eval: Vec<Outcome> = by_map.values().flat_map(|(_, e)| e.iter().copied()).collect();
+    let (image, eval) = (shares(&all), shares(&all_eval));
+    report.episodes = image.episodes;
+    (report.success, report.timeout, report.crash) = (image.success, image.timeout, image.crash);
+    (report.eval_success, report.eval_timeout, report.eval_crash) = (eval.success, eval.timeout, eval.crash);
+    for (name, (image, eval)) in &by_map {
+        report.maps.insert(name.clone(), shares(image));
+        report.eval_maps.insert(name.clone(), shares(eval));
+    }
+
+    let mut instructions: Vec<u64> = episodes
+        .iter()
+        .flat_map(|(_, e)| e.telemetry.busy_cycles.iter())
+        .map(|&c| (f64::from(c) / CYCLES_PER_INSTRUCTION).round() as u64)
+        .collect();
+    instructions.sort_unstable();
+    report.cycles = instructions.len();
+    report.cycle_instructions_p50 = percentile(&instructions, 0.5);
+    report.cycle_instructions_p99 = percentile(&instructions, 0.99);
+    report.cycle_instructions_max = instructions.last().copied().unwrap_or(0);
+    for (_, e) in &episodes {
+        let t = &e.telemetry;
+        report.deadline_misses += u64::from(t.deadline_misses);
+        report.watchdog_resets += t.resets();
+        report.image_faults += u64::from(t.faults);
+        report.image_exits += usize::from(!e.image_alive);
+        report.image_stalls += usize::from(e.image_stalled);
+        report.episode_seconds += e.seconds;
+        report.stack_bytes = report.stack_bytes.max(u64::from(t.stack_bytes));
+        let b = &mut report.bytes;
+        b.kobuki_in += e.robot.feedback_bytes as u64;
+        b.kobuki_commands += e.robot.commands.len() as u64;
+        b.laser_in += e.robot.scan_bytes as u64;
+        b.laser_out += e.robot.laser_input.len() as u64;
+        b.host_in += e.host_bytes_sent as u64;
+        b.host_out += t.bytes as u64;
+        b.faulted += e.robot.faults.iter().map(|s| s.corrupted + s.dropped).sum::<u64>();
+        b.lost_in_image += u64::from(t.lost_bytes);
+        b.overrun += e.robot.overrun_bytes as u64;
+    }
+    report.ram_bytes = statics + report.stack_bytes;
+    report.wall_seconds = started.elapsed().as_secs_f64();
+    Ok(report)
+}

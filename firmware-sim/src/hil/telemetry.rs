@@ -1,0 +1,74 @@
+//! What the board image tells its host port: SLCAN lines of the CAN mapping, gathered.
+
+use controller::can::slcan::{Line, LineDecoder};
+use controller::can::{ClockSource, Message, Status, decode};
+
+/// State code of the image's heartbeat after a fault (its panic handler's).
+pub const FAULT_STATE: u8 = 0xFF;
+
+/// Everything received from one run of the image.
+#[derive(Clone, Debug, Default)]
+pub struct Telemetry {
+    lines: LineDecoder,
+    /// Boot frames: the first is the start, every further one a reset.
+    pub boots: Vec<ClockSource>,
+    /// The last heartbeat.
+    pub status: Option<Status>,
+    /// Heartbeats with the fault state.
+    pub faults: u32,
+    /// Busy core-clock cycles of every control period.
+    pub busy_cycles: Vec<u32>,
+    /// The image's count of late or overrun cycles (its last report).
+    pub deadline_misses: u16,
+    /// The image's count of received bytes it lost (its last report).
+    pub lost_bytes: u8,
+    /// The largest stack the image has reported, bytes.
+    pub stack_bytes: u32,
+    /// Lines that were not frames of the mapping.
+    pub rejected: u32,
+    /// Bytes received.
+    pub bytes: usize,
+    /// The image's clock, as last reported, ms since its boot.
+    pub uptime_ms: Option<u32>,
+}
+
+impl Telemetry {
+    /// Takes bytes from the host port.
+    pub fn push(&mut self, bytes: &[u8]) {
+        self.bytes += bytes.len();
+        for &b in bytes {
+            let Some(line) = self.lines.push(b) else { continue };
+            let message = match line {
+                Ok(Line::Frame(frame)) => decode(&frame),
+                // The image's acknowledgements of adapter commands.
+                Ok(Line::Reply(_)) => continue,
+                Ok(Line::Command(_)) | Err(_) => {
+                    self.rejected += 1;
+                    continue;
+                }
+            };
+            match message {
+                Ok(Message::Boot(boot)) => self.boots.push(boot.clock),
+                Ok(Message::Status(status)) => {
+                    if status.state == FAULT_STATE {
+                        self.faults += 1;
+                    }
+                    self.status = Some(status);
+                }
+                Ok(Message::Timing(timing)) => {
+                    self.busy_cycles.push(timing.busy_cycles);
+                    self.deadline_misses = timing.deadline_misses;
+                    self.lost_bytes = timing.lost_bytes;
+                }
+                Ok(Message::Clock(clock)) => self.uptime_ms = Some(clock.uptime_ms),
+                Ok(Message::Memory(memory)) => self.stack_bytes = self.stack_bytes.max(memory.stack_bytes),
+                Ok(_) | Err(_) => self.rejected += 1,
+            }
+        }
+    }
+
+    /// Resets after the first boot.
+    pub fn resets(&self) -> usize {
+        self.boots.len().saturating_sub(1)
+    }
+}

@@ -123,7 +123,9 @@ fn free_arc(p: [f32; 2], r: Option<f32>, radius: f32) -> f32 {
             // p relative to the arc centre (0, r); the robot starts at angle -pi/2 about it and
             // moves counter-clockwise.
             let (dx, dy) = (x, y - r);
-            let d = libm::hypotf(dx, dy);
+            // Plain sqrt (one VSQRT on a Cortex-M4F): the operands are metres, far from the
+            // overflow `hypotf` guards against.
+            let d = libm::sqrtf(dx * dx + dy * dy);
             if d < r - radius || d > r + radius {
                 return f32::INFINITY;
             }
@@ -142,6 +144,46 @@ fn free_arc(p: [f32; 2], r: Option<f32>, radius: f32) -> f32 {
             }
             (theta.max(0.0)) * r
         }
+    }
+}
+
+/// Beams between two exact evaluations of sin and cos in [`BeamDirections`].
+const ANCHOR_EVERY: usize = 30;
+
+/// (sin, cos) of every beam's angle in turn: exact (`libm`) every [`ANCHOR_EVERY`] beams and
+/// rotated by the beam increment in between (four multiplications instead of two library
+/// calls). The rotation's rounding error grows by about one f32 ulp per step, so within 30
+/// steps the direction is off by less than 3e-6 rad: 3 um at a metre, against the field's
+/// 5 cm margin.
+struct BeamDirections {
+    first: f32,
+    increment: f32,
+    step: (f32, f32),
+    current: (f32, f32),
+    k: usize,
+}
+
+impl BeamDirections {
+    fn new(config: &SafetyConfig) -> Self {
+        BeamDirections {
+            first: config.first_beam,
+            increment: config.increment,
+            step: (libm::sinf(config.increment), libm::cosf(config.increment)),
+            current: (0.0, 1.0),
+            k: 0,
+        }
+    }
+
+    fn next_beam(&mut self) -> (f32, f32) {
+        self.current = if self.k.is_multiple_of(ANCHOR_EVERY) {
+            let angle = self.first + self.k as f32 * self.increment;
+            (libm::sinf(angle), libm::cosf(angle))
+        } else {
+            let ((s, c), (ss, cs)) = (self.current, self.step);
+            (s * cs + c * ss, c * cs - s * ss)
+        };
+        self.k += 1;
+        self.current
     }
 }
 
@@ -164,7 +206,9 @@ pub fn limit(config: &SafetyConfig, scan: &[f32], v: f32, omega: f32) -> Limited
     let reach = config.stopping_distance(libm::fabsf(v)) + config.radius + libm::fabsf(config.laser_offset);
     let mut free = f32::INFINITY;
     let mut invalid = 0usize;
-    for (k, &range) in scan.iter().enumerate() {
+    let mut directions = BeamDirections::new(config);
+    for &range in scan {
+        let (s, c) = directions.next_beam();
         // NaN, -inf, zero, negative, an error code: no distance.
         let measured = range > HOKUYO_ERROR_CODE_LIMIT_M;
         if !measured {
@@ -174,8 +218,6 @@ pub fn limit(config: &SafetyConfig, scan: &[f32], v: f32, omega: f32) -> Limited
         if range > reach {
             continue;
         }
-        let angle = config.first_beam + k as f32 * config.increment;
-        let (s, c) = (libm::sinf(angle), libm::cosf(angle));
         // Reversing: the mirror image along x turns it into forward motion on the mirrored arc
         // (curvature omega / v keeps its sign, so the mirrored arc's radius does too).
         let x = config.laser_offset + range * c;
@@ -210,6 +252,20 @@ mod tests {
         let k = ((angle - SafetyConfig::KOBUKI.first_beam) / SafetyConfig::KOBUKI.increment).round() as usize;
         scan[k] = range;
         scan
+    }
+
+    #[test]
+    fn beam_directions_stay_within_3e6_rad_of_the_f64_angles() {
+        let config = SafetyConfig::KOBUKI;
+        let mut directions = BeamDirections::new(&config);
+        let mut worst = 0.0f64;
+        for k in 0..1080 {
+            let (s, c) = directions.next_beam();
+            let angle = f64::from(config.first_beam) + k as f64 * f64::from(config.increment);
+            let error = (f64::from(s) - angle.sin()).abs().max((f64::from(c) - angle.cos()).abs());
+            worst = worst.max(error);
+        }
+        assert!(worst < 3e-6, "largest error {worst}");
     }
 
     #[test]

@@ -61,14 +61,20 @@ impl CortexM {
         }
     }
 
-    /// Builds the image crate `firmware/<name>` (release) with `env` set, in
-    /// `target_dir/<name>`; returns the build's stderr on failure.
-    pub(crate) fn build(&self, name: &str, env: &[(&str, &Path)]) -> Result<PathBuf, String> {
+    /// Builds the image crate `firmware/<name>` (release) with `features` and `env`, in
+    /// `target_dir/<folder>`; returns the folder of the binaries, or the build's stderr.
+    pub(crate) fn build(
+        &self,
+        name: &str,
+        folder: &str,
+        features: &str,
+        env: &[(&str, &Path)],
+    ) -> Result<PathBuf, String> {
         let cargo = self.tool("deb-cargo").map_err(|e| e.0)?;
-        let target_dir = self.target_dir.join(name);
+        let target_dir = self.target_dir.join(folder);
         let mut command = Command::new(cargo);
         command
-            .args(["build", "--release", "--quiet"])
+            .args(["build", "--release", "--quiet", "--features", features])
             .current_dir(self.repo.join("firmware").join(name))
             .env("CARGO_TARGET_DIR", &target_dir);
         for (key, value) in env {

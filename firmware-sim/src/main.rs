@@ -98,7 +98,8 @@ enum Command {
     /// bit-identical to the host's, and report instructions per stage, flash and RAM, and the
     /// whole control cycle of the controller (SCIP decoding, Kobuki framing, supervisor, policy,
     /// safety field). Exits non-zero when the int8 image is not bit-exact (outputs and cycle
-    /// commands) or over a budget (1.5 M instructions per step, 512 KiB flash, 64 KiB RAM).
+    /// commands) or over a budget (1.5 M instructions per step and per whole cycle, 512 KiB
+    /// flash, 64 KiB RAM).
     /// Needs scripts/install-cortex-m-toolchain.sh.
     Pil {
         /// The int8 policy: a weights file.
@@ -134,8 +135,9 @@ enum Command {
         /// Episodes per map (the first N evaluation pairs).
         #[arg(long, default_value_t = 100)]
         episodes: usize,
-        /// Episodes run at once (each a QEMU and a virtual robot, mostly idle).
-        #[arg(long, default_value_t = 4)]
+        /// Episodes run at once (each a QEMU and a virtual robot; QEMU's byte-at-a-time
+        /// delivery of the laser's 17 kB/s keeps about one core busy per episode).
+        #[arg(long, default_value_t = 2)]
         jobs: usize,
         /// Time limit of an episode, s (the evaluation's: 1500 periods of 200 ms).
         #[arg(long, default_value_t = 300.0)]
@@ -386,7 +388,7 @@ fn print_pil(report: &pil::PilReport) {
         if report.within_budget { "met" } else { "NOT MET" }
     );
     println!(
-        "whole cycle (int8, largest): {} / {} instructions: {} (reported, not yet enforced)",
+        "whole cycle (int8, largest): {} / {} instructions: {}",
         report.int8.cycle_instructions_max,
         pil::CYCLE_INSTRUCTION_BUDGET,
         if report.cycle_within_budget { "met" } else { "NOT MET" }

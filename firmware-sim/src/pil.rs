@@ -114,7 +114,7 @@ pub struct PilReport {
     /// The f32 image (measured; its weights alone exceed the flash budget).
     pub f32: ImageReport,
     /// Whether the int8 image is bit-exact (policy outputs and cycle commands) and meets the
-    /// step, flash and RAM budgets.
+    /// step, whole-cycle, flash and RAM budgets.
     pub within_budget: bool,
 }
 
@@ -258,7 +258,7 @@ fn build(
 ) -> Result<PathBuf, CortexMError> {
     // One build folder for both images: the second build recompiles only the image crate.
     let env = [("PIL_WEIGHTS", weights), ("PIL_INPUTS", inputs), ("PIL_CYCLES", cycles)];
-    let folder = setup.build("pil", &env).map_err(|stderr| {
+    let folder = setup.build("pil", "pil", "", &env).map_err(|stderr| {
         let why = if stderr.contains(PANIC_CHECK_SYMBOL) {
             " (a panic is reachable in the controller's cycle: firmware/pil/src/bin/panic-check.rs)"
         } else {
@@ -396,11 +396,10 @@ pub fn run(
     let files = (inputs.as_path(), cycles.as_path());
     let int8_report = measure(setup, &absolute(int8)?, files, &samples, "int8")?;
     let f32_report = measure(setup, &absolute(f32)?, files, &samples, "f32")?;
-    // The whole cycle's budget is reported (`cycle_within_budget`) but not yet enforced: the
-    // safety field's trigonometry over the beams near a wall takes the worst cycle above it.
     let within_budget = int8_report.bit_exact
         && int8_report.cycle_bit_exact
         && int8_report.stages.total <= STEP_INSTRUCTION_BUDGET
+        && int8_report.cycle_instructions_max <= CYCLE_INSTRUCTION_BUDGET
         && int8_report.flash_bytes <= FLASH_BUDGET
         && int8_report.ram_bytes <= RAM_BUDGET;
     Ok(PilReport {

@@ -56,7 +56,7 @@ impl Default for HilConfig {
         HilConfig {
             maps: vec!["maze".into(), "clutter".into()],
             episodes: 100,
-            jobs: 4,
+            jobs: 2,
             time_limit: EVALUATION_LIMIT,
             devices: Devices::default(),
             faults: OutputFaults::default(),
@@ -167,11 +167,22 @@ pub struct HilReport {
     pub wall_seconds: f64,
 }
 
-/// Builds the board image with `weights` embedded; returns its path.
+/// The symbol the board image's panic-check build calls from its panic handler.
+const PANIC_CHECK_SYMBOL: &str = "reachable_panic_in_the_board_image";
+
+/// Builds the board image with `weights` embedded; returns its path. Builds its panic-check
+/// variant first (firmware/board's `panic-check` feature): a panic reachable anywhere in the
+/// image fails the link, and so this.
 pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf, CortexMError> {
     let weights = std::fs::canonicalize(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
+    let env = [("BOARD_WEIGHTS", weights.as_path())];
+    setup.build("board", "board-panic-check", "panic-check", &env).map_err(|stderr| {
+        let why =
+            if stderr.contains(PANIC_CHECK_SYMBOL) { " (a panic is reachable in the image)" } else { "" };
+        err(format!("building the board image's panic check failed{why}:\n{stderr}"))
+    })?;
     let folder = setup
-        .build("board", &[("BOARD_WEIGHTS", &weights)])
+        .build("board", "board", "", &env)
         .map_err(|stderr| err(format!("building the board image failed:\n{stderr}")))?;
     Ok(image_in(&folder))
 }

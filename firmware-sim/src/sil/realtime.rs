@@ -23,6 +23,8 @@ use std::time::{Duration, Instant};
 const TICK: Duration = Duration::from_millis(5);
 /// How often an external clock is read.
 const EXTERNAL_POLL: Duration = Duration::from_millis(1);
+/// Longest wait for a reader on an external clock to make room.
+const BACKLOG_WAIT: Duration = Duration::from_secs(5);
 
 /// What the virtual robot went through.
 #[derive(Clone, Debug, PartialEq)]
@@ -158,9 +160,27 @@ impl VirtualRobot {
 /// reader (the driver not started yet, or stalled) overruns the same way.
 const UNREAD_LIMIT: usize = 4096;
 
-/// Sends what the line takes; returns the bytes lost.
-fn send(pty: &mut PtyPair, bytes: &[u8]) -> io::Result<usize> {
-    if bytes.is_empty() || pty.pending_for_firmware()? > UNREAD_LIMIT {
+/// Sends what the line takes; returns the bytes lost. On the wall clock a reader that falls
+/// behind loses bytes, as on a serial line. On an external clock (the HIL's image) the
+/// reader's slowness is the emulator's, not the line's: the devices wait for it (up to
+/// [`BACKLOG_WAIT`]) instead, so that nothing is lost that silicon would have received.
+fn send(pty: &mut PtyPair, bytes: &[u8], pace: &Pace) -> io::Result<usize> {
+    if bytes.is_empty() {
+        return Ok(0);
+    }
+    if let Pace::External(_) = pace {
+        let started = Instant::now();
+        let mut rest = bytes;
+        while !rest.is_empty() && started.elapsed() < BACKLOG_WAIT {
+            let unsent = pty.device_send_available(rest)?;
+            rest = rest.get(rest.len() - unsent..).unwrap_or(&[]);
+            if !rest.is_empty() {
+                std::thread::sleep(EXTERNAL_POLL);
+            }
+        }
+        return Ok(rest.len());
+    }
+    if pty.pending_for_firmware()? > UNREAD_LIMIT {
         return Ok(bytes.len());
     }
     pty.device_send_available(bytes)
@@ -223,7 +243,7 @@ fn run(
             faulty.clear();
             base_link.send(&base.output, now_ms);
             base_link.receive(now_ms, &mut faulty);
-            log.overrun_bytes += send(kobuki_pty, &faulty)?;
+            log.overrun_bytes += send(kobuki_pty, &faulty, &options.pace)?;
             base.output.clear();
         }
         buffer.clear();
@@ -236,7 +256,7 @@ fn run(
             faulty.clear();
             laser_link.send(&laser.output, now_ms);
             laser_link.receive(now_ms, &mut faulty);
-            log.overrun_bytes += send(laser_pty, &faulty)?;
+            log.overrun_bytes += send(laser_pty, &faulty, &options.pace)?;
             laser.output.clear();
         }
         *live.lock().unwrap_or_else(PoisonError::into_inner) =

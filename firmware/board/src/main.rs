@@ -277,7 +277,22 @@ fn SysTick() {
     time::on_tick();
 }
 
+#[cfg(not(feature = "panic-check"))]
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     halt()
+}
+
+/// With `--features panic-check` the handler calls a function that exists nowhere, so the
+/// image links only if the optimiser removed every path to a panic (`firmware-sim hil`
+/// builds it so before every run: a reachable panic fails the build, naming this symbol).
+#[cfg(feature = "panic-check")]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    unsafe extern "C" {
+        /// Defined nowhere: referencing it fails the link.
+        fn reachable_panic_in_the_board_image() -> !;
+    }
+    // SAFETY: never runs; the link fails first if this is reachable.
+    unsafe { reachable_panic_in_the_board_image() }
 }

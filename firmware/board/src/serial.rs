@@ -4,6 +4,10 @@
 //! refuses the rest of a write. The protocol layers above (Kobuki checksums, SCIP
 //! check characters, SLCAN lines) notice the gap and resynchronise.
 //!
+//! The rings sit in a `RefCell` inside a critical-section mutex; every access is inside a
+//! critical section, so a borrow never finds the ring borrowed, and `try_borrow_mut` keeps
+//! the code free of the panic that `borrow_mut` would carry for that impossible case.
+//!
 //! Registers: RM0090 §30.6 (USART_SR, _DR, _BRR, _CR1). 8N1 is the reset configuration of
 //! CR1/CR2, so only the rate, the enables and the interrupts are written.
 
@@ -67,7 +71,9 @@ impl<const BASE: usize, const RX: usize, const TX: usize> Port<BASE, RX, TX> {
             if sr.fe().bit_is_set() || sr.nf().bit_is_set() {
                 self.rx_errors.fetch_add(1, Ordering::Relaxed);
             } else if sr.rxne().bit_is_set() {
-                let full = critical_section::with(|cs| self.rx.borrow_ref_mut(cs).push_back(byte).is_err());
+                let full = critical_section::with(|cs| {
+                    self.rx.borrow(cs).try_borrow_mut().map_or(true, |mut rx| rx.push_back(byte).is_err())
+                });
                 if full {
                     self.rx_lost.fetch_add(1, Ordering::Relaxed);
                 }
@@ -85,7 +91,7 @@ impl<const BASE: usize, const RX: usize, const TX: usize> Port<BASE, RX, TX> {
     pub fn pump(&self) {
         let usart = Self::registers();
         critical_section::with(|cs| {
-            let mut tx = self.tx.borrow_ref_mut(cs);
+            let Ok(mut tx) = self.tx.borrow(cs).try_borrow_mut() else { return };
             while usart.sr().read().txe().bit_is_set() {
                 match tx.pop_front() {
                     // SAFETY: DR takes any 9-bit value; 8N1 uses the low 8.
@@ -104,7 +110,7 @@ impl<const BASE: usize, const RX: usize, const TX: usize> Port<BASE, RX, TX> {
     /// Moves received bytes into `out`; returns how many.
     pub fn read(&self, out: &mut [u8]) -> usize {
         critical_section::with(|cs| {
-            let mut rx = self.rx.borrow_ref_mut(cs);
+            let Ok(mut rx) = self.rx.borrow(cs).try_borrow_mut() else { return 0 };
             let mut n = 0;
             for slot in out.iter_mut() {
                 match rx.pop_front() {
@@ -123,7 +129,7 @@ impl<const BASE: usize, const RX: usize, const TX: usize> Port<BASE, RX, TX> {
     /// this does not happen while the peer reads: see main.rs).
     pub fn write(&self, bytes: &[u8]) {
         critical_section::with(|cs| {
-            let mut tx = self.tx.borrow_ref_mut(cs);
+            let Ok(mut tx) = self.tx.borrow(cs).try_borrow_mut() else { return };
             for &b in bytes {
                 if tx.push_back(b).is_err() {
                     break;

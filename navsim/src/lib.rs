@@ -7,10 +7,12 @@
 //!   randomisation;
 //! - [`maps`]: map_server files, the built-in rooms, procedural families, rendering;
 //! - [`pairs`]: the fixed start/target pairs every model is evaluated on;
+//! - [`rollout`]: a policy driven through an episode on a pair, as the evaluation scores it;
 //! - [`files`]: the atomic file writer every tool's output goes through.
 
 pub mod files;
 pub mod maps;
 pub mod pairs;
 pub mod rng;
+pub mod rollout;
 pub mod sim;

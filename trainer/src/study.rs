@@ -16,7 +16,7 @@
 //! turn command changing sign at least 10 times (stuck, hesitating between two ways), and
 //! `wandering` otherwise (it kept moving and never got there).
 
-use crate::eval::{EpisodeRun, run_policy};
+use navsim::rollout::{EpisodeRun, run_policy};
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::maps::generate::family_of;

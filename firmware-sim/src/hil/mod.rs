@@ -187,12 +187,12 @@ pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf
     Ok(image_in(&folder))
 }
 
-/// `trainer eval --safety-field` on one pair.
+/// `trainer eval --safety-field` on one pair: its episode loop, `navsim::rollout`.
 fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
     let config = EpisodeConfig::evaluation();
-    let field = trainer::eval::safety_field_for(&config.laser);
+    let field = navsim::rollout::safety_field_for(&config.laser);
     let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    trainer::eval::run_policy(policy, &mut env, pair, Some(&field)).outcome
+    navsim::rollout::run_policy(policy, &mut env, pair, Some(&field)).outcome
 }
 
 fn percentile(sorted: &[u64], p: f64) -> u64 {

@@ -26,9 +26,8 @@ fn for_each_accumulator(
     let (requant, _) = layer.requant.as_chunks::<{ Requant::BYTES }>();
     let channel = |c: usize, dot: i32| {
         let (b, r) = (bias.get(c)?, requant.get(c)?);
-        // Validated at decode; a zero multiplier (an all-zero channel) is the fallback.
-        let r = Requant::from_bytes(r).unwrap_or(Requant { multiplier: 0, shift: 0 });
-        Some((i32::from_le_bytes(*b).saturating_add(dot), r))
+        // Validated at decode (`weights::decode`), not again per row.
+        Some((i32::from_le_bytes(*b).saturating_add(dot), Requant::from_checked_bytes(r)))
     };
     let mut rows = layer.weights.chunks_exact(x.len().max(1));
     let mut c = 0;

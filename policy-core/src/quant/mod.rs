@@ -67,11 +67,20 @@ impl Requant {
 
     /// Decodes and validates the file representation.
     pub fn from_bytes(bytes: &[u8; Self::BYTES]) -> Option<Self> {
-        let [m0, m1, m2, m3, s0, s1, s2, s3] = *bytes;
-        let multiplier = i32::from_le_bytes([m0, m1, m2, m3]);
-        let shift = i32::from_le_bytes([s0, s1, s2, s3]);
+        let Requant { multiplier, shift } = Self::from_checked_bytes(bytes);
         let mantissa_ok = multiplier == 0 || multiplier >= 1 << 30;
         (mantissa_ok && (-31..=30).contains(&shift)).then_some(Requant { multiplier, shift })
+    }
+
+    /// Decodes bytes that [`Requant::from_bytes`] accepted when the file was decoded: the
+    /// per-row read of the int8 forward pass, which need not check again (and whose
+    /// [`Requant::apply`] clamps any shift, so even unchecked bytes give a defined result).
+    pub(crate) fn from_checked_bytes(bytes: &[u8; Self::BYTES]) -> Self {
+        let [m0, m1, m2, m3, s0, s1, s2, s3] = *bytes;
+        Requant {
+            multiplier: i32::from_le_bytes([m0, m1, m2, m3]),
+            shift: i32::from_le_bytes([s0, s1, s2, s3]),
+        }
     }
 
     /// The file representation.

@@ -499,62 +499,30 @@ pub fn decode<F: Frame>(frame: &F) -> Result<Message, CanError> {
 
 #[cfg(test)]
 pub(crate) mod mock {
-    //! A CAN frame and a loopback bus for tests.
+    //! A loopback bus for tests.
     extern crate std;
-    use embedded_can::{Frame, Id};
+    use super::BasicFrame;
     use std::collections::VecDeque;
-    use std::vec::Vec;
-
-    #[derive(Clone, Debug, PartialEq)]
-    pub struct MockFrame {
-        pub id: Id,
-        pub data: Vec<u8>,
-        pub remote: bool,
-    }
-
-    impl Frame for MockFrame {
-        fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
-            (data.len() <= 8).then(|| MockFrame { id: id.into(), data: data.to_vec(), remote: false })
-        }
-        fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
-            (dlc <= 8).then(|| MockFrame { id: id.into(), data: std::vec![0; dlc], remote: true })
-        }
-        fn is_extended(&self) -> bool {
-            matches!(self.id, Id::Extended(_))
-        }
-        fn is_remote_frame(&self) -> bool {
-            self.remote
-        }
-        fn id(&self) -> Id {
-            self.id
-        }
-        fn dlc(&self) -> usize {
-            self.data.len()
-        }
-        fn data(&self) -> &[u8] {
-            &self.data
-        }
-    }
 
     /// A bus that returns what was transmitted, optionally losing every n-th frame.
     #[derive(Default)]
     pub struct LoopbackBus {
-        pub queue: VecDeque<MockFrame>,
+        pub queue: VecDeque<BasicFrame>,
         pub drop_every: Option<usize>,
         pub sent: usize,
     }
 
     impl embedded_can::blocking::Can for LoopbackBus {
-        type Frame = MockFrame;
+        type Frame = BasicFrame;
         type Error = embedded_can::ErrorKind;
-        fn transmit(&mut self, frame: &MockFrame) -> Result<(), Self::Error> {
+        fn transmit(&mut self, frame: &BasicFrame) -> Result<(), Self::Error> {
             self.sent += 1;
             if self.drop_every.is_none_or(|n| !self.sent.is_multiple_of(n)) {
-                self.queue.push_back(frame.clone());
+                self.queue.push_back(*frame);
             }
             Ok(())
         }
-        fn receive(&mut self) -> Result<MockFrame, Self::Error> {
+        fn receive(&mut self) -> Result<BasicFrame, Self::Error> {
             self.queue.pop_front().ok_or(embedded_can::ErrorKind::Other)
         }
     }
@@ -563,23 +531,22 @@ pub(crate) mod mock {
 #[cfg(test)]
 mod tests {
     extern crate std;
-    use super::mock::MockFrame;
     use super::*;
     use embedded_can::ExtendedId;
 
     #[test]
     fn layouts_match_the_table_byte_for_byte() {
-        let f: MockFrame = encode(&Message::Goal(Goal { x_mm: 1500, y_mm: -2 })).unwrap();
+        let f: BasicFrame = encode(&Message::Goal(Goal { x_mm: 1500, y_mm: -2 })).unwrap();
         // 1500 = 0x000005DC, -2 = 0xFFFFFFFE, little-endian.
         assert_eq!(
-            (f.id, f.data.as_slice()),
+            (f.id(), f.data()),
             (Id::Standard(StandardId::new(0x121).unwrap()), &[0xDC, 0x05, 0, 0, 0xFE, 0xFF, 0xFF, 0xFF][..])
         );
         let c =
             BaseCommand { v_mm_s: 300, omega_mrad_s: -1000, sequence: 7, source: CommandSource::SafetyStop };
-        let f: MockFrame = encode(&Message::BaseCommand(c)).unwrap();
+        let f: BasicFrame = encode(&Message::BaseCommand(c)).unwrap();
         // 300 = 0x012C, -1000 = 0xFC18.
-        assert_eq!(f.data, [0x2C, 0x01, 0x18, 0xFC, 7, 2]);
+        assert_eq!(f.data(), [0x2C, 0x01, 0x18, 0xFC, 7, 2]);
         let s = Status {
             state: 3,
             safety: 0b101,
@@ -587,37 +554,34 @@ mod tests {
             distance_to_goal_cm: 0x1234,
             cycle_time_100us: 9,
         };
-        let f: MockFrame = encode(&Message::Status(s)).unwrap();
-        assert_eq!(f.data, [3, 5, 255, 0, 0x34, 0x12, 9, 0]);
+        let f: BasicFrame = encode(&Message::Status(s)).unwrap();
+        assert_eq!(f.data(), [3, 5, 255, 0, 0x34, 0x12, 9, 0]);
         let t = TunnelChunk { sequence: 9, len: 3, bytes: [0xAA, 0x55, 0x03, 0, 0, 0, 0] };
-        let f: MockFrame = encode(&Message::TunnelToBase(t)).unwrap();
+        let f: BasicFrame = encode(&Message::TunnelToBase(t)).unwrap();
         assert_eq!(
-            (f.id, f.data.as_slice()),
+            (f.id(), f.data()),
             (Id::Standard(StandardId::new(0x128).unwrap()), &[9, 0xAA, 0x55, 0x03][..])
         );
         let timing = Timing { busy_cycles: 0x0102_0304, deadline_misses: 0x0506, sequence: 7, lost_bytes: 9 };
-        let f: MockFrame = encode(&Message::Timing(timing)).unwrap();
+        let f: BasicFrame = encode(&Message::Timing(timing)).unwrap();
         assert_eq!(
-            (f.id, f.data.as_slice()),
+            (f.id(), f.data()),
             (Id::Standard(StandardId::new(0x124).unwrap()), &[4, 3, 2, 1, 6, 5, 7, 9][..])
         );
         let boot = Boot {
             reset: ResetCause(ResetCause::WATCHDOG | ResetCause::PIN),
             clock: ClockSource::Unmodelled,
         };
-        let f: MockFrame = encode(&Message::Boot(boot)).unwrap();
+        let f: BasicFrame = encode(&Message::Boot(boot)).unwrap();
+        assert_eq!((f.id(), f.data()), (Id::Standard(StandardId::new(0x125).unwrap()), &[0b1010, 2][..]));
+        let f: BasicFrame = encode(&Message::Memory(Memory { stack_bytes: 0x1234 })).unwrap();
         assert_eq!(
-            (f.id, f.data.as_slice()),
-            (Id::Standard(StandardId::new(0x125).unwrap()), &[0b1010, 2][..])
-        );
-        let f: MockFrame = encode(&Message::Memory(Memory { stack_bytes: 0x1234 })).unwrap();
-        assert_eq!(
-            (f.id, f.data.as_slice()),
+            (f.id(), f.data()),
             (Id::Standard(StandardId::new(0x126).unwrap()), &[0x34, 0x12, 0, 0][..])
         );
-        let f: MockFrame = encode(&Message::Clock(Clock { uptime_ms: 0x0A0B_0C0D })).unwrap();
+        let f: BasicFrame = encode(&Message::Clock(Clock { uptime_ms: 0x0A0B_0C0D })).unwrap();
         assert_eq!(
-            (f.id, f.data.as_slice()),
+            (f.id(), f.data()),
             (Id::Standard(StandardId::new(0x127).unwrap()), &[0x0D, 0x0C, 0x0B, 0x0A][..])
         );
         for m in [
@@ -630,7 +594,7 @@ mod tests {
             Message::Boot(boot),
             Message::TunnelToBase(t),
         ] {
-            let f: MockFrame = encode(&m).unwrap();
+            let f: BasicFrame = encode(&m).unwrap();
             assert_eq!(decode(&f), Ok(m));
         }
     }
@@ -638,7 +602,7 @@ mod tests {
     #[test]
     fn foreign_frames_are_typed_errors() {
         let id = |raw| Id::Standard(StandardId::new(raw).unwrap());
-        let frame = |id, data: &[u8]| MockFrame { id, data: data.to_vec(), remote: false };
+        let frame = |id: Id, data: &[u8]| BasicFrame::new(id, data).unwrap();
         assert_eq!(decode(&frame(id(0x7FF), &[1])), Err(CanError::UnknownId(0x7FF)));
         assert_eq!(decode(&frame(id(0x121), &[0; 7])), Err(CanError::Length { id: 0x121, found: 7 }));
         assert_eq!(decode(&frame(id(0x122), &[0, 0, 0, 0, 0, 9])), Err(CanError::Value { id: 0x122 }));
@@ -648,9 +612,6 @@ mod tests {
             decode(&frame(Id::Extended(ExtendedId::new(0x121).unwrap()), &[0; 8])),
             Err(CanError::ExtendedId)
         );
-        assert_eq!(
-            decode(&MockFrame { id: id(0x123), data: std::vec![0; 8], remote: true }),
-            Err(CanError::RemoteFrame)
-        );
+        assert_eq!(decode(&BasicFrame::new_remote(id(0x123), 8).unwrap()), Err(CanError::RemoteFrame));
     }
 }

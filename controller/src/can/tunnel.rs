@@ -104,7 +104,8 @@ impl<E: core::error::Error + 'static> core::error::Error for TunnelError<E> {
 #[cfg(test)]
 mod tests {
     extern crate std;
-    use super::super::mock::{LoopbackBus, MockFrame};
+    use super::super::BasicFrame;
+    use super::super::mock::LoopbackBus;
     use super::super::{Message, decode};
     use super::*;
     use embedded_can::blocking::Can;
@@ -129,7 +130,7 @@ mod tests {
         let mut bus = LoopbackBus::default();
         let mut sender = TunnelSender::default();
         let bytes = stream(3000);
-        let frames = sender.send::<MockFrame, _>(Direction::FromBase, &bytes, |f| bus.transmit(f)).unwrap();
+        let frames = sender.send::<BasicFrame, _>(Direction::FromBase, &bytes, |f| bus.transmit(f)).unwrap();
         assert_eq!(frames, 3000usize.div_ceil(7));
         let mut receiver = TunnelReceiver::default();
         assert_eq!(relay(&mut bus, &mut receiver), bytes);
@@ -141,7 +142,7 @@ mod tests {
         let mut bus = LoopbackBus { drop_every: Some(100), ..LoopbackBus::default() };
         let mut sender = TunnelSender::default();
         let bytes = stream(7 * 1000);
-        sender.send::<MockFrame, _>(Direction::FromBase, &bytes, |f| bus.transmit(f)).unwrap();
+        sender.send::<BasicFrame, _>(Direction::FromBase, &bytes, |f| bus.transmit(f)).unwrap();
         let mut receiver = TunnelReceiver::default();
         let received = relay(&mut bus, &mut receiver);
         // 1000 frames (the counter wraps three times), every 100th lost: 10 frames of 7 bytes,

@@ -14,6 +14,7 @@ pub mod telemetry;
 
 use crate::cortex_m::{CortexM, CortexMError, err, sizes};
 use crate::sil::realtime::{Devices, OutputFaults};
+use crate::sil::report::{MapResult, shares};
 use controller::can::ClockSource;
 use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
 use navsim::maps::resolve_map;
@@ -64,30 +65,6 @@ impl Default for HilConfig {
     }
 }
 
-/// Outcome shares.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct Outcomes {
-    /// Episodes.
-    pub episodes: usize,
-    /// Fractions of 1.
-    pub success: f64,
-    /// Fractions of 1.
-    pub timeout: f64,
-    /// Fractions of 1.
-    pub crash: f64,
-}
-
-fn shares(outcomes: &[Outcome]) -> Outcomes {
-    let n = outcomes.len().max(1) as f64;
-    let share = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count() as f64 / n;
-    Outcomes {
-        episodes: outcomes.len(),
-        success: share(Outcome::Success),
-        timeout: share(Outcome::Timeout),
-        crash: share(Outcome::Crash),
-    }
-}
-
 /// Bytes that crossed the image's ports.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Bytes {
@@ -131,9 +108,9 @@ pub struct HilReport {
     /// Pairs where the image and `trainer eval` ended the same way.
     pub same_outcome: usize,
     /// Per map: the image's outcomes.
-    pub maps: BTreeMap<String, Outcomes>,
+    pub maps: BTreeMap<String, MapResult>,
     /// Per map: `trainer eval`'s.
-    pub eval_maps: BTreeMap<String, Outcomes>,
+    pub eval_maps: BTreeMap<String, MapResult>,
     /// Control periods measured.
     pub cycles: usize,
     /// Instructions of a control period's work (every byte received, the cycle, the frames

@@ -62,15 +62,20 @@ pub struct SilReport {
     pub rejected_scans: u64,
 }
 
-fn summarise(episodes: &[SilEpisode]) -> MapResult {
-    let n = episodes.len().max(1) as f64;
-    let count = |o: Outcome| episodes.iter().filter(|e| e.outcome == o).count() as f64 / n;
+/// The shares of each outcome among `outcomes`.
+pub fn shares(outcomes: &[Outcome]) -> MapResult {
+    let n = outcomes.len().max(1) as f64;
+    let share = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count() as f64 / n;
     MapResult {
-        episodes: episodes.len(),
-        success: count(Outcome::Success),
-        timeout: count(Outcome::Timeout),
-        crash: count(Outcome::Crash),
+        episodes: outcomes.len(),
+        success: share(Outcome::Success),
+        timeout: share(Outcome::Timeout),
+        crash: share(Outcome::Crash),
     }
+}
+
+fn summarise(episodes: &[SilEpisode]) -> MapResult {
+    shares(&episodes.iter().map(|e| e.outcome).collect::<Vec<_>>())
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

@@ -75,8 +75,12 @@ pub struct ImageReport {
     pub ram_bytes: u64,
     /// Of which stack.
     pub stack_bytes: u64,
-    /// Whether every output is bit-identical to the host runtime's.
+    /// Whether every output is bit-identical to the host runtime's, and the int8 dot kernel
+    /// agreed with the definition on every random row pair of its self-test.
     pub bit_exact: bool,
+    /// Random row pairs of the kernel self-test (`policy_core::quant::kernel_self_test`) run
+    /// on the target, and how many disagreed.
+    pub kernel_self_test: (u64, u64),
     /// Instructions of one whole control cycle (mean over the samples): the 1080-beam scan's
     /// SCIP bytes decoded, a Kobuki feedback packet found and answered, the supervisor, the
     /// policy step and the safety field.
@@ -195,6 +199,8 @@ struct Run {
     /// Per control cycle: (state code, speed, radius), and the ticks of its parts (the base's
     /// bytes, the laser's bytes, `tick`).
     cycles: Vec<(CycleCommand, [u64; 3])>,
+    /// The kernel self-test: (trials, mismatches).
+    kernel: Option<(u64, u64)>,
     stack: u64,
 }
 
@@ -239,6 +245,10 @@ fn parse_run(text: &str) -> Result<Run, CortexMError> {
                     i16::try_from(radius).map_err(|_| err(format!("bad cycle line: {line}")))?,
                 );
                 run.cycles.push((command, parts));
+            }
+            Some("kernel") => {
+                let trials = number(words.next(), "kernel trials")?;
+                run.kernel = Some((trials, number(words.next(), "kernel mismatches")?));
             }
             Some("stack") => run.stack = number(words.next(), "stack")?,
             Some("done") => done = true,
@@ -351,6 +361,7 @@ fn measure(
     let cycle_ticks = run.cycles.iter().map(|(_, t)| t.iter().sum::<u64>());
     let part = |k: usize| mean(run.cycles.iter().map(|(_, t)| t[k]), n) * INSTRUCTIONS_PER_TICK;
     let decided: Vec<CycleCommand> = run.cycles.iter().map(|(c, _)| *c).collect();
+    let kernel = run.kernel.ok_or_else(|| err("the image reported no kernel self-test"))?;
     Ok(ImageReport {
         weights: weights.display().to_string(),
         stages: Stages { observe, layers: layer_means, total },
@@ -358,7 +369,8 @@ fn measure(
         flash_bytes: flash,
         ram_bytes: ram + run.stack,
         stack_bytes: run.stack,
-        bit_exact: host_outputs(&bytes, samples)? == run.outputs,
+        bit_exact: host_outputs(&bytes, samples)? == run.outputs && kernel.1 == 0,
+        kernel_self_test: kernel,
         cycle_instructions: mean(cycle_ticks.clone(), n) * INSTRUCTIONS_PER_TICK,
         cycle_instructions_max: cycle_ticks.max().unwrap_or(0) * INSTRUCTIONS_PER_TICK,
         cycle_parts: CycleParts { base_bytes: part(0), laser_bytes: part(1), tick: part(2) },
@@ -423,13 +435,14 @@ mod tests {
 
     #[test]
     fn parses_the_image_protocol() {
-        let text = "decode 100\nsample 0 3d4db000 bea33000 421 5328 19518 2132 19\ncycle 0 1 250 -1200 300 20000 9700\nstack 5872\ndone\n";
+        let text = "decode 100\nsample 0 3d4db000 bea33000 421 5328 19518 2132 19\ncycle 0 1 250 -1200 300 20000 9700\nkernel 3965 0 123\nstack 5872\ndone\n";
         let run = parse_run(text).unwrap();
         assert_eq!(run.cycles, vec![((1, 250, -1200), [300, 20000, 9700])]);
         assert_eq!(run.decode_ticks, 100);
         assert_eq!(run.outputs, vec![(0x3d4d_b000, 0xbea3_3000)]);
         assert_eq!(run.layer_ticks, vec![vec![5328, 19518, 2132, 19]]);
         assert_eq!(run.stack, 5872);
+        assert_eq!(run.kernel, Some((3965, 0)));
         assert!(parse_run("decode 1\n").is_err(), "an unfinished run is an error");
         assert!(parse_run("error weights bad\n").is_err());
     }

@@ -17,8 +17,14 @@ pub struct Workspace<const WIDTH: usize> {
     pub(crate) observation: [f32; MAX_OBSERVATION],
     pub(crate) real: [[f32; WIDTH]; 2],
     pub(crate) quantised: [[i8; WIDTH]; 2],
-    pub(crate) lanes: [[u8; crate::quant::LANE_BYTES]; WIDTH],
+    pub(crate) lanes: Lanes<WIDTH>,
 }
+
+/// The int8 kernel's sign-extended layer input, word-aligned because the Cortex-M4 kernel
+/// loads it with LDRD, which faults on unaligned addresses.
+#[derive(Clone, Debug)]
+#[repr(C, align(4))]
+pub(crate) struct Lanes<const WIDTH: usize>(pub(crate) [[u8; crate::quant::LANE_BYTES]; WIDTH]);
 
 /// Capacity of [`DefaultWorkspace`]: the paper's widest layer (1000) rounded up.
 pub const DEFAULT_WIDTH: usize = 1024;
@@ -33,7 +39,7 @@ impl<const WIDTH: usize> Workspace<WIDTH> {
             observation: [0.0; MAX_OBSERVATION],
             real: [[0.0; WIDTH]; 2],
             quantised: [[0; WIDTH]; 2],
-            lanes: [[0; crate::quant::LANE_BYTES]; WIDTH],
+            lanes: Lanes([[0; crate::quant::LANE_BYTES]; WIDTH]),
         }
     }
 

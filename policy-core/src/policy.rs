@@ -100,7 +100,7 @@ impl<'a> Policy<'a> {
                 &self.model,
                 observation,
                 &mut workspace.quantised,
-                &mut workspace.lanes,
+                &mut workspace.lanes.0,
                 &mut on_layer,
             )?,
         };

@@ -14,7 +14,8 @@
 //! per sample `cycle <k> <state code> <speed> <radius> <base ticks> <laser ticks> <tick ticks>`
 //! (one whole control cycle of the controller: the feedback packet found and answered, the
 //! scan's bytes decoded, then `tick`: the supervisor, the policy step, the safety field), then
-//! `stack <high-water bytes>` and `done`.
+//! `kernel <trials> <mismatches> <ticks>` (the int8 dot kernel against the definition on
+//! random rows, `policy_core::quant::kernel_self_test`), `stack <high-water bytes>` and `done`.
 #![no_std]
 #![no_main]
 
@@ -44,6 +45,8 @@ static mut WORKSPACE: Workspace<DEFAULT_WIDTH> = Workspace::new();
 /// The controller of the cycle measurement, in .bss (it holds its own workspace and scan;
 /// `None` as its initial value would put all 22 KB of it in .data, and so in flash too).
 static mut CONTROLLER: MaybeUninit<Controller<'static>> = MaybeUninit::uninit();
+/// Random row pairs of the int8 kernel's self-test (every length 0..=60, 65 times over).
+const KERNEL_TRIALS: u32 = 61 * 65;
 /// Milliseconds between cycles: the 5 Hz period.
 const PERIOD_MS: u64 = 200;
 
@@ -196,6 +199,9 @@ fn main() -> ! {
             None => hprintln!("cycle {} none", k),
         }
     }
+    let t3 = SYST::get_current();
+    let mismatches = policy_core::quant::kernel_self_test(KERNEL_TRIALS, 0x1234_5678);
+    hprintln!("kernel {} {} {}", KERNEL_TRIALS, mismatches, ticks_since(t3));
     hprintln!("stack {}", stack_used(painted, stack_top));
     hprintln!("done");
     debug::exit(debug::EXIT_SUCCESS);

@@ -9,14 +9,20 @@
 //! - the layer input is sign-extended once per layer ([`spread`]), not once per row: each
 //!   group of four inputs becomes two words in lane order, `[x0, x2]` and `[x1, x3]`;
 //! - two output rows share each load of those words ([`dot_pair`]): per 8 MACs, two weight
-//!   loads, two input loads, four `SXTB16` and four `SMLAD` (12 instructions, 14 with the
-//!   loop's counter and branch), against 16 and the loop for the one-row kernel that
-//!   extended the input every time.
+//!   loads, one `LDRD` of the two input words (the workspace keeps them word-aligned), four
+//!   `SXTB16` and four `SMLAD`: 11 instructions, against 16 for the one-row kernel that
+//!   extended the input every time;
+//! - the loop (`dsp::whole_groups`, assembly) takes two groups per pass, so its counter and
+//!   branch add 2 instructions per 16 MACs: 24 per 16. Written in Rust, the same loop came out
+//!   at 26 in one caller and spilled registers in another, as LLVM allocated it differently
+//!   wherever it was inlined; the assembly is the same everywhere.
 //!
 //! Everywhere else [`dot_pair`] is a plain loop the compiler vectorises. Both compute the same
-//! exact integer sums (|sum| < 2^31 by construction, see `super`), and the DSP kernel is also
-//! run on the host with the instructions' architectural definitions ([`Emulated`]) and checked
-//! against the plain loop on random data.
+//! exact integer sums (|sum| < 2^31 by construction, see `super`). The kernel's instruction
+//! sequence is run on the host with the instructions' architectural definitions ([`Emulated`])
+//! and checked against the plain loop on random data; the assembly itself is checked on the
+//! target by [`kernel_self_test`], which `firmware-sim pil` runs in QEMU on 3,965 random row
+//! pairs of every length up to 60.
 
 /// The three DSP instructions the kernel is written in.
 #[cfg_attr(not(any(test, all(target_arch = "arm", target_feature = "dsp"))), allow(dead_code))]
@@ -77,12 +83,13 @@ fn spread_with<D: Dsp>(x: &[i8], lanes: &mut [u8]) {
     }
 }
 
-/// `(row0 · x, row1 · x)` with the DSP kernel; `lanes` is `x` through [`spread_with`]. The
-/// rows' whole groups of four go through SMLAD, the rest (x.len() % 4 values) a plain loop.
-/// (Four rows per pass, tried, ran out of registers: the accumulators spilled to the stack
-/// and a step took 1.22 M instructions instead of 0.84 M.)
-#[cfg_attr(not(any(test, all(target_arch = "arm", target_feature = "dsp"))), allow(dead_code))]
-#[inline(always)]
+/// `(row0 · x, row1 · x)` by the DSP kernel's instruction sequence, in Rust over the
+/// instructions `D`: per group of four, `SXTB16` of each row word and one `SMLAD` per lane
+/// word, as the assembly loop (`dsp::whole_groups`) runs it; the rest (x.len() % 4 values) a
+/// plain loop. The host test runs it with the manual's definitions of the instructions; the
+/// target runs the assembly, checked by [`kernel_self_test`] in `firmware-sim pil`. (Four
+/// rows per pass, tried, ran out of registers.)
+#[cfg(test)]
 fn dot_pair_with<D: Dsp>(row0: &[u8], row1: &[u8], x: &[i8], lanes: &[u8]) -> (i32, i32) {
     let (w0, tail0) = row0.as_chunks::<4>();
     let (w1, tail1) = row1.as_chunks::<4>();
@@ -107,6 +114,43 @@ fn plain(row: &[u8], x: &[i8], acc: i32) -> i32 {
     row.iter().zip(x).fold(acc, |acc, (&w, &x)| acc.wrapping_add(i32::from(w as i8) * i32::from(x)))
 }
 
+/// Checks this build's int8 dot kernel (the assembly loop on the Cortex-M4, the plain loop
+/// elsewhere) against the definition of the dot product on `trials` random row pairs of every
+/// length up to 60 (xorshift32 from `seed`); returns how many pairs disagreed. The PIL image
+/// runs it on the target, so that the assembly is tested beyond the policy's own layers.
+pub fn kernel_self_test(trials: u32, seed: u32) -> u32 {
+    let mut state = seed | 1;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        state as u8
+    };
+    let mut lanes = crate::mlp::Lanes([[0u8; LANE_BYTES]; 64]);
+    let mut mismatches = 0;
+    for trial in 0..trials {
+        let n = (trial % 61) as usize;
+        let (mut x, mut row0, mut row1) = ([0i8; 64], [0u8; 64], [0u8; 64]);
+        for k in 0..n {
+            if let (Some(xk), Some(r0), Some(r1)) = (x.get_mut(k), row0.get_mut(k), row1.get_mut(k)) {
+                (*xk, *r0, *r1) = (next() as i8, next(), next());
+            }
+        }
+        let (x, row0, row1) =
+            (x.get(..n).unwrap_or(&[]), row0.get(..n).unwrap_or(&[]), row1.get(..n).unwrap_or(&[]));
+        let lanes = lanes.0.as_flattened_mut();
+        spread(x, lanes);
+        let got = dot_pair(row0, row1, x, lanes);
+        // The definition, in i64: no wrapping to hide an error.
+        let exact =
+            |row: &[u8]| -> i64 { row.iter().zip(x).map(|(&w, &v)| i64::from(w as i8) * i64::from(v)).sum() };
+        if (i64::from(got.0), i64::from(got.1)) != (exact(row0), exact(row1)) {
+            mismatches += 1;
+        }
+    }
+    mismatches
+}
+
 /// Prepares a layer input for [`dot_pair`]: on the DSP target its lane order (`lanes` holds
 /// [`LANE_BYTES`] per input); elsewhere nothing.
 #[inline]
@@ -122,7 +166,13 @@ pub(crate) fn spread(x: &[i8], lanes: &mut [u8]) {
 #[inline(always)]
 pub(crate) fn dot_pair(row0: &[u8], row1: &[u8], x: &[i8], lanes: &[u8]) -> (i32, i32) {
     #[cfg(all(target_arch = "arm", target_feature = "dsp"))]
-    return dot_pair_with::<dsp::Native>(row0, row1, x, lanes);
+    {
+        // The whole groups of four in the assembly loop, the rest (x.len() % 4 values) plainly.
+        let (done, (acc0, acc1)) = dsp::whole_groups(row0, row1, lanes);
+        let x = x.get(done..).unwrap_or(&[]);
+        let (rest0, rest1) = (row0.get(done..).unwrap_or(&[]), row1.get(done..).unwrap_or(&[]));
+        return (plain(rest0, x, acc0), plain(rest1, x, acc1));
+    }
     #[cfg(not(all(target_arch = "arm", target_feature = "dsp")))]
     {
         let _ = lanes;
@@ -139,6 +189,89 @@ mod dsp {
 
     /// The instructions themselves.
     pub(super) struct Native;
+
+    /// The dot products of two rows with the spread input over all their whole groups of
+    /// four inputs (as far as the lanes hold them); returns the inputs done and the two sums.
+    /// A group costs one LDR per row, one LDRD for its two lane words, four SXTB16 and four
+    /// SMLAD; the loop takes two groups per pass (24 instructions per 16 MACs with the
+    /// counter and branch), after an odd first group. One assembly loop because the
+    /// compiler's version, inlined into different callers, was register-allocated
+    /// differently in each and sometimes spilled. LDRD needs word alignment: the workspace
+    /// aligns the lanes (`mlp::Lanes`); unaligned lanes (never the case) would give nothing
+    /// done here and leave the rows to the caller's plain loop.
+    #[inline(always)]
+    pub(super) fn whole_groups(row0: &[u8], row1: &[u8], lanes: &[u8]) -> (usize, (i32, i32)) {
+        let groups = (row0.len().min(row1.len()) / 4).min(lanes.len() / (4 * super::LANE_BYTES));
+        if groups == 0 || !(lanes.as_ptr() as usize).is_multiple_of(4) {
+            return (0, (0, 0));
+        }
+        let (mut acc0, mut acc1) = (0i32, 0i32);
+        // SAFETY: `groups` groups read 4 bytes of each row and 8 of the lanes each, within the
+        // three slices (bounded above); the lanes start word-aligned (checked), as LDRD
+        // requires, and stay so in steps of 8; the rows are read with LDR, which the
+        // Cortex-M4 allows at any alignment. Only the registers named here are written; the
+        // flags are clobbered.
+        unsafe {
+            asm!(
+                // An odd group first, then pairs of groups.
+                "tst {n}, #1",
+                "beq 1f",
+                "ldr {a}, [{w0}], #4",
+                "ldr {b}, [{w1}], #4",
+                "ldrd {e}, {o}, [{l}], #8",
+                "sxtb16 {t}, {a}",
+                "smlad {acc0}, {t}, {e}, {acc0}",
+                "sxtb16 {a}, {a}, ror #8",
+                "smlad {acc0}, {a}, {o}, {acc0}",
+                "sxtb16 {t}, {b}",
+                "smlad {acc1}, {t}, {e}, {acc1}",
+                "sxtb16 {b}, {b}, ror #8",
+                "smlad {acc1}, {b}, {o}, {acc1}",
+                "1:",
+                "lsrs {n}, {n}, #1",
+                "beq 3f",
+                "2:",
+                "ldr {a}, [{w0}], #4",
+                "ldr {b}, [{w1}], #4",
+                "ldrd {e}, {o}, [{l}], #8",
+                "sxtb16 {t}, {a}",
+                "smlad {acc0}, {t}, {e}, {acc0}",
+                "sxtb16 {a}, {a}, ror #8",
+                "smlad {acc0}, {a}, {o}, {acc0}",
+                "sxtb16 {t}, {b}",
+                "smlad {acc1}, {t}, {e}, {acc1}",
+                "sxtb16 {b}, {b}, ror #8",
+                "smlad {acc1}, {b}, {o}, {acc1}",
+                "ldr {a}, [{w0}], #4",
+                "ldr {b}, [{w1}], #4",
+                "ldrd {e}, {o}, [{l}], #8",
+                "sxtb16 {t}, {a}",
+                "smlad {acc0}, {t}, {e}, {acc0}",
+                "sxtb16 {a}, {a}, ror #8",
+                "smlad {acc0}, {a}, {o}, {acc0}",
+                "sxtb16 {t}, {b}",
+                "smlad {acc1}, {t}, {e}, {acc1}",
+                "sxtb16 {b}, {b}, ror #8",
+                "smlad {acc1}, {b}, {o}, {acc1}",
+                "subs {n}, {n}, #1",
+                "bne 2b",
+                "3:",
+                w0 = inout(reg) row0.as_ptr() => _,
+                w1 = inout(reg) row1.as_ptr() => _,
+                l = inout(reg) lanes.as_ptr() => _,
+                n = inout(reg) groups => _,
+                acc0 = inout(reg) acc0,
+                acc1 = inout(reg) acc1,
+                a = out(reg) _,
+                b = out(reg) _,
+                e = out(reg) _,
+                o = out(reg) _,
+                t = out(reg) _,
+                options(nostack, readonly),
+            );
+        }
+        (groups * 4, (acc0, acc1))
+    }
 
     impl super::Dsp for Native {
         #[inline(always)]
@@ -224,5 +357,10 @@ mod tests {
             );
             assert_eq!(got, dot_pair(row0, row1, x, &lanes), "the target-independent entry");
         }
+    }
+
+    #[test]
+    fn the_kernel_self_test_finds_no_mismatch_on_the_host() {
+        assert_eq!(kernel_self_test(4000, 7), 0);
     }
 }

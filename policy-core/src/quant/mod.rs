@@ -25,6 +25,7 @@ mod quantize;
 pub mod tanh;
 
 pub(crate) use dot::LANE_BYTES;
+pub use dot::kernel_self_test;
 pub(crate) use forward::forward_int8;
 pub use quantize::{Int8LayerBuffers, OutputQuant, QuantError, quantize_input, quantize_layer};
 

@@ -521,7 +521,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 devices: Devices { kobuki: true, laser: !silent_laser },
                 faults: OutputFaults { faults: Faults::parse(&faults)?, seed },
             };
-            let report = hil::run(&firmware_sim::cortex_m::CortexM::default_for_repo(), &policy, &config)?;
+            let progress =
+                |k: usize, n: usize, map: &str, outcome: navsim::sim::env::Outcome, seconds: f64| {
+                    eprintln!("episode {k}/{n} ({map}): {outcome:?} after {seconds:.1} s");
+                };
+            let report =
+                hil::run(&firmware_sim::cortex_m::CortexM::default_for_repo(), &policy, &config, &progress)?;
             if json {
                 println!("{}", serde_json::to_string(&report)?);
             } else {

@@ -54,7 +54,7 @@ fn assert_image_survived(episode: &HilEpisode) {
 #[ignore = "needs the Cortex-M toolchain (scripts/install-cortex-m-toolchain.sh); CI runs it"]
 fn the_image_drives_the_virtual_robot_to_the_goal_within_its_budgets() {
     let config = HilConfig { maps: vec!["maze".into()], episodes: 2, ..HilConfig::default() };
-    let report = hil::run(&CortexM::default_for_repo(), &weights(), &config).unwrap();
+    let report = hil::run(&CortexM::default_for_repo(), &weights(), &config, &|_, _, _, _, _| {}).unwrap();
     assert_eq!(report.episodes, 2);
     assert_eq!(report.eval_success, 1.0, "trainer eval reaches both goals: {report:?}");
     // The image runs on its own clock against devices on it, not in lockstep with the

@@ -176,8 +176,18 @@ fn percentile(sorted: &[u64], p: f64) -> u64 {
     sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0)
 }
 
-/// Runs the HIL on `config.maps` with the weights file `weights`.
-pub fn run(setup: &CortexM, weights: &Path, config: &HilConfig) -> Result<HilReport, CortexMError> {
+/// One finished episode, for a progress display: its number, how many there are, the map,
+/// how it ended, and its time on the image's clock, s.
+pub type Progress<'a> = &'a (dyn Fn(usize, usize, &str, Outcome, f64) + Sync);
+
+/// Runs the HIL on `config.maps` with the weights file `weights`, telling `progress` about
+/// every finished episode.
+pub fn run(
+    setup: &CortexM,
+    weights: &Path,
+    config: &HilConfig,
+    progress: Progress<'_>,
+) -> Result<HilReport, CortexMError> {
     let started = Instant::now();
     let bytes = std::fs::read(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
     let policy = Policy::from_bytes(&bytes).map_err(|e| err(format!("{}: {e}", weights.display())))?;
@@ -205,8 +215,12 @@ pub fn run(setup: &CortexM, weights: &Path, config: &HilConfig) -> Result<HilRep
                     let mut done = Vec::new();
                     loop {
                         let k = next.fetch_add(1, Ordering::Relaxed);
-                        let Some((_, world, pair)) = work.get(k) else { break };
-                        done.push(run_episode(&episode_setup, world.clone(), *pair).map(|e| (k, e)));
+                        let Some((name, world, pair)) = work.get(k) else { break };
+                        let episode = run_episode(&episode_setup, world.clone(), *pair);
+                        if let Ok(e) = &episode {
+                            progress(k + 1, work.len(), name, e.outcome, e.seconds);
+                        }
+                        done.push(episode.map(|e| (k, e)));
                     }
                     done
                 })

@@ -24,7 +24,10 @@
 //! target by [`kernel_self_test`], which `firmware-sim pil` runs in QEMU on 3,965 random row
 //! pairs of every length up to 60.
 
-/// The three DSP instructions the kernel is written in.
+/// The DSP instructions of the kernel as Rust functions: `spread` runs the two SXTB16 forms on
+/// the target (`dsp::Native`); the host tests run all three, with the manual's definitions,
+/// over the kernel's instruction sequence (on the target that sequence is the assembly loop,
+/// so SMLAD has no Rust form there).
 #[cfg_attr(not(any(test, all(target_arch = "arm", target_feature = "dsp"))), allow(dead_code))]
 trait Dsp {
     /// `SXTB16 Rd, Rm`: bytes 0 and 2 of `x`, sign-extended into the low and high halfword.
@@ -33,6 +36,7 @@ trait Dsp {
     fn sxtb16_ror8(x: u32) -> u32;
     /// `SMLAD Rd, Rn, Rm, Ra`: `acc + a.lo * b.lo + a.hi * b.hi` on signed halfwords, modulo
     /// 2^32.
+    #[cfg(test)]
     fn smlad(a: u32, b: u32, acc: i32) -> i32;
 }
 
@@ -290,17 +294,6 @@ mod dsp {
             // SAFETY: register-only arithmetic.
             unsafe {
                 asm!("sxtb16 {r}, {x}, ror #8", r = lateout(reg) r, x = in(reg) x, options(pure, nomem, nostack))
-            };
-            r
-        }
-
-        #[inline(always)]
-        fn smlad(a: u32, b: u32, acc: i32) -> i32 {
-            let r: i32;
-            // SAFETY: register-only arithmetic (sets the sticky Q flag on overflow, read by no one).
-            unsafe {
-                asm!("smlad {r}, {a}, {b}, {acc}", r = lateout(reg) r, a = in(reg) a, b = in(reg) b, acc = in(reg) acc,
-                    options(pure, nomem, nostack))
             };
             r
         }

@@ -149,11 +149,12 @@ const PANIC_CHECK_SYMBOL: &str = "reachable_panic_in_the_board_image";
 
 /// Builds the board image with `weights` embedded; returns its path. Builds its panic-check
 /// variant first (firmware/board's `panic-check` feature): a panic reachable anywhere in the
-/// image fails the link, and so this.
+/// image fails the link, and so this. Both in one folder, so that the dependencies (the
+/// STM32F405 register crate above all) compile once; the second build replaces the binary.
 pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf, CortexMError> {
     let weights = std::fs::canonicalize(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
     let env = [("BOARD_WEIGHTS", weights.as_path())];
-    setup.build("board", "board-panic-check", "panic-check", &env).map_err(|stderr| {
+    setup.build("board", "board", "panic-check", &env).map_err(|stderr| {
         let why =
             if stderr.contains(PANIC_CHECK_SYMBOL) { " (a panic is reachable in the image)" } else { "" };
         err(format!("building the board image's panic check failed{why}:\n{stderr}"))

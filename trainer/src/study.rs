@@ -16,11 +16,11 @@
 //! turn command changing sign at least 10 times (stuck, hesitating between two ways), and
 //! `wandering` otherwise (it kept moving and never got there).
 
-use navsim::rollout::{EpisodeRun, run_policy};
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::maps::generate::family_of;
 use navsim::pairs::Pair;
+use navsim::rollout::{EpisodeRun, run_policy};
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
 use policy_core::Policy;

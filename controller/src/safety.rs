@@ -64,6 +64,18 @@ impl SafetyConfig {
         max_invalid_share: 0.1,
     };
 
+    /// The field for another laser geometry: beam 0 at `first_beam` rad, `increment` rad
+    /// apart, mounted `laser_offset` m ahead of the centre; the rest as `self`.
+    pub fn with_laser(self, first_beam: f32, increment: f32, laser_offset: f32) -> Self {
+        SafetyConfig { first_beam, increment, laser_offset, ..self }
+    }
+
+    /// [`limit`] as (v, omega, whether it changed them): the form a simulator's rollout takes.
+    pub fn limit_command(&self, scan: &[f32], v: f32, omega: f32) -> (f32, f32, bool) {
+        let limited = limit(self, scan, v, omega);
+        (limited.v, limited.omega, limited.intervened)
+    }
+
     /// The distance needed to stop from speed `v` (>= 0), m.
     pub fn stopping_distance(&self, v: f32) -> f32 {
         v * self.reaction_time + v * v / (2.0 * self.deceleration) + self.margin

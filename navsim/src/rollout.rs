@@ -1,15 +1,14 @@
 //! A policy's rollout on a start/target pair, as the evaluation runs it: the deterministic
-//! action (the mean) through `policy-core` exactly as on the robot, optionally through the
-//! firmware controller's laser safety field on the whole scan, until the episode ends. Here,
-//! beside the simulator, so that the learning side (`trainer eval`, `trainer study`) and the
-//! firmware harness (`firmware-sim hil`) score episodes with one loop.
+//! action (the mean) through `policy-core` exactly as on the robot, optionally through a
+//! limit on the whole scan (the firmware controller's laser safety field, which the callers
+//! wire in: navsim builds no firmware crate), until the episode ends. Here, beside the
+//! simulator, so that the learning side (`trainer eval`, `trainer study`) and the firmware
+//! harness (`firmware-sim hil`) score episodes with one loop.
 
 use crate::maps::episodes::EpisodeTrace;
 use crate::pairs::Pair;
-use crate::sim::LaserSpec;
 use crate::sim::env::{Env, Outcome};
 use crate::sim::robot::Pose;
-use controller::safety::{self, SafetyConfig};
 use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
 
@@ -44,24 +43,18 @@ impl EpisodeRun {
     }
 }
 
-/// The controller's laser safety field for the simulated laser `laser`: the Kobuki's field
-/// with that laser's beam angles and mounting.
-pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
-    SafetyConfig {
-        first_beam: laser.angle_min as f32,
-        increment: laser.angle_increment as f32,
-        laser_offset: laser.forward_offset as f32,
-        ..SafetyConfig::KOBUKI
-    }
-}
+/// A limit on the policy's command, given the whole scan: `(scan, v, omega)` in, the command
+/// sent and whether it was changed out.
+pub type CommandLimit<'a> = &'a dyn Fn(&[f32], f32, f32) -> (f32, f32, bool);
 
 /// Runs the policy (deterministic action: the mean) from a pair until the episode ends,
-/// through `safety_field` when given (as the firmware's controller runs it, on the whole scan).
+/// through `limit` when given (as the firmware's controller runs its safety field, on the whole
+/// scan).
 pub fn run_policy(
     policy: &Policy<'_>,
     env: &mut Env,
     pair: Pair,
-    safety_field: Option<&SafetyConfig>,
+    limit: Option<CommandLimit<'_>>,
 ) -> EpisodeRun {
     env.reset_to(env.world_index(), pair.start, pair.target);
     let mut ws = DefaultWorkspace::new();
@@ -73,10 +66,10 @@ pub fn run_policy(
             // The firmware stops on an error; the simulated robot does the same.
             Err(_) => (0.0, 0.0),
         };
-        if let Some(field) = safety_field {
-            let limited = safety::limit(field, env.last_scan(), v, w);
-            interventions += usize::from(limited.intervened);
-            (v, w) = (limited.v, limited.omega);
+        if let Some(limit) = limit {
+            let changed;
+            (v, w, changed) = limit(env.last_scan(), v, w);
+            interventions += usize::from(changed);
         }
         let (v, w) = (f64::from(v), f64::from(w));
         let t = env.step(v, w);

@@ -21,7 +21,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
     let pairs = &pairs::read(std::path::Path::new(&path)).unwrap()[..40];
 
     // Without the safety field, and with it on both sides (the firmware's default).
-    let field = navsim::rollout::safety_field_for(&EpisodeConfig::evaluation().laser);
+    let field = trainer::eval::safety_field_for(&EpisodeConfig::evaluation().laser);
     for (safety_field, name) in [(None, "without"), (Some(field), "with")] {
         let eval = evaluate_map(
             &policy,

@@ -10,7 +10,8 @@ use crate::expert::Expert;
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
-use navsim::rollout::run_policy;
+use navsim::rollout::{CommandLimit, run_policy};
+use navsim::sim::LaserSpec;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::robot::PERIOD;
 use navsim::sim::world::World;
@@ -71,6 +72,16 @@ pub struct Evaluated {
     pub interventions: usize,
 }
 
+/// The controller's laser safety field for the simulated laser `laser`: the Kobuki's field
+/// with that laser's beam angles and mounting.
+pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
+    SafetyConfig::KOBUKI.with_laser(
+        laser.angle_min as f32,
+        laser.angle_increment as f32,
+        laser.forward_offset as f32,
+    )
+}
+
 /// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios),
 /// under `config` (normally [`EpisodeConfig::evaluation`]).
 pub fn evaluate_map(
@@ -87,7 +98,9 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let run = run_policy(policy, &mut env, pair, safety_field);
+            let limit =
+                |scan: &[f32], v, w| safety_field.map_or((v, w, false), |f| f.limit_command(scan, v, w));
+            let run = run_policy(policy, &mut env, pair, safety_field.map(|_| &limit as CommandLimit<'_>));
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});

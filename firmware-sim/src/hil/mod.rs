@@ -16,6 +16,7 @@ use crate::cortex_m::{CortexM, CortexMError, err, sizes};
 use crate::sil::realtime::{Devices, OutputFaults};
 use crate::sil::report::{MapResult, shares};
 use controller::can::ClockSource;
+use controller::safety::SafetyConfig;
 use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
 use navsim::maps::resolve_map;
 use navsim::pairs::{self, Pair};
@@ -168,9 +169,17 @@ pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf
 /// `trainer eval --safety-field` on one pair: its episode loop, `navsim::rollout`.
 fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
     let config = EpisodeConfig::evaluation();
-    let field = navsim::rollout::safety_field_for(&config.laser);
+    // `trainer eval`'s field (`trainer::eval::safety_field_for`), built the same way here:
+    // firmware-sim builds no learning crate.
+    let laser = &config.laser;
+    let field = SafetyConfig::KOBUKI.with_laser(
+        laser.angle_min as f32,
+        laser.angle_increment as f32,
+        laser.forward_offset as f32,
+    );
     let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    navsim::rollout::run_policy(policy, &mut env, pair, Some(&field)).outcome
+    let limit = |scan: &[f32], v, w| field.limit_command(scan, v, w);
+    navsim::rollout::run_policy(policy, &mut env, pair, Some(&limit)).outcome
 }
 
 fn percentile(sorted: &[u64], p: f64) -> u64 {

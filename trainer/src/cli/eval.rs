@@ -128,7 +128,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         // Name the map as it was given (a file's path), whatever went wrong with its pairs.
         let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
         let config = args.episode_config();
-        let field = args.safety_field.then(|| navsim::rollout::safety_field_for(&config.laser));
+        let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
         let episodes =
             evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, field.as_ref());
         report.maps.insert(name.clone(), summarise(&episodes));

@@ -43,7 +43,7 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         maps.push((name, world, pairs));
     }
     let config = EpisodeConfig::evaluation();
-    let field = args.safety_field.then(|| navsim::rollout::safety_field_for(&config.laser));
+    let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
     let result = study(&policy, maps, config, field.as_ref());
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let write = |name: &str, bytes: &[u8]| {

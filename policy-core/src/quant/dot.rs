@@ -194,6 +194,23 @@ mod dsp {
     /// The instructions themselves.
     pub(super) struct Native;
 
+    /// One group of four inputs for both rows: 8 MACs.
+    macro_rules! one_group {
+        () => {
+            "ldr {a}, [{w0}], #4
+            ldr {b}, [{w1}], #4
+            ldrd {e}, {o}, [{l}], #8
+            sxtb16 {t}, {a}
+            smlad {acc0}, {t}, {e}, {acc0}
+            sxtb16 {a}, {a}, ror #8
+            smlad {acc0}, {a}, {o}, {acc0}
+            sxtb16 {t}, {b}
+            smlad {acc1}, {t}, {e}, {acc1}
+            sxtb16 {b}, {b}, ror #8
+            smlad {acc1}, {b}, {o}, {acc1}"
+        };
+    }
+
     /// The dot products of two rows with the spread input over all their whole groups of
     /// four inputs (as far as the lanes hold them); returns the inputs done and the two sums.
     /// A group costs one LDR per row, one LDRD for its two lane words, four SXTB16 and four
@@ -220,43 +237,13 @@ mod dsp {
                 // An odd group first, then pairs of groups.
                 "tst {n}, #1",
                 "beq 1f",
-                "ldr {a}, [{w0}], #4",
-                "ldr {b}, [{w1}], #4",
-                "ldrd {e}, {o}, [{l}], #8",
-                "sxtb16 {t}, {a}",
-                "smlad {acc0}, {t}, {e}, {acc0}",
-                "sxtb16 {a}, {a}, ror #8",
-                "smlad {acc0}, {a}, {o}, {acc0}",
-                "sxtb16 {t}, {b}",
-                "smlad {acc1}, {t}, {e}, {acc1}",
-                "sxtb16 {b}, {b}, ror #8",
-                "smlad {acc1}, {b}, {o}, {acc1}",
+                one_group!(),
                 "1:",
                 "lsrs {n}, {n}, #1",
                 "beq 3f",
                 "2:",
-                "ldr {a}, [{w0}], #4",
-                "ldr {b}, [{w1}], #4",
-                "ldrd {e}, {o}, [{l}], #8",
-                "sxtb16 {t}, {a}",
-                "smlad {acc0}, {t}, {e}, {acc0}",
-                "sxtb16 {a}, {a}, ror #8",
-                "smlad {acc0}, {a}, {o}, {acc0}",
-                "sxtb16 {t}, {b}",
-                "smlad {acc1}, {t}, {e}, {acc1}",
-                "sxtb16 {b}, {b}, ror #8",
-                "smlad {acc1}, {b}, {o}, {acc1}",
-                "ldr {a}, [{w0}], #4",
-                "ldr {b}, [{w1}], #4",
-                "ldrd {e}, {o}, [{l}], #8",
-                "sxtb16 {t}, {a}",
-                "smlad {acc0}, {t}, {e}, {acc0}",
-                "sxtb16 {a}, {a}, ror #8",
-                "smlad {acc0}, {a}, {o}, {acc0}",
-                "sxtb16 {t}, {b}",
-                "smlad {acc1}, {t}, {e}, {acc1}",
-                "sxtb16 {b}, {b}, ror #8",
-                "smlad {acc1}, {b}, {o}, {acc1}",
+                one_group!(),
+                one_group!(),
                 "subs {n}, {n}, #1",
                 "bne 2b",
                 "3:",

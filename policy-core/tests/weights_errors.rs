@@ -119,8 +119,11 @@ fn wrong_magic_and_version_are_distinct() {
     file[0] = b'X';
     assert_eq!(Model::from_bytes(&file), Err(DecodeError::BadMagic { found: *b"XIPW" }));
     let mut file = Tiny::new().file();
-    file[4] = 2;
-    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 2, supported: 1 }));
+    file[4] = 3;
+    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 3, supported: 2 }));
+    let mut file = Tiny::new().file();
+    file[4] = 0;
+    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 0, supported: 2 }));
 }
 
 #[test]
@@ -267,7 +270,7 @@ fn invalid_quantisation_parameters() {
             bias: &bias4,
             weight_scales: &s4,
             requant: &r4_bad,
-            output_scale: 1.0 / 128.0,
+            output_scale: 1.0 / 127.0,
         },
         LayerRecord {
             weights: &w1,
@@ -284,6 +287,20 @@ fn invalid_quantisation_parameters() {
         encode_error(&h, &records),
         DecodeError::InvalidQuantisation { layer: 0, channel: usize::MAX }
     );
+    // A hidden tanh layer at version 1's scale in a version 2 file (FORMAT.md §5); the output
+    // layer's scale is not tied to the version.
+    let records = [LayerRecord { output_scale: 1.0 / 128.0, ..records[0] }, records[1]];
+    assert_eq!(
+        encode_error(&h, &records),
+        DecodeError::InvalidQuantisation { layer: 0, channel: usize::MAX }
+    );
+    let good = [
+        LayerRecord { output_scale: 1.0 / 127.0, ..records[0] },
+        LayerRecord { output_scale: 0.5, ..records[1] },
+    ];
+    let mut file = vec![0u8; 4096];
+    let len = encode(&h, &good, &mut file).unwrap();
+    assert!(Model::from_bytes(&file[..len]).is_ok());
 }
 
 #[test]

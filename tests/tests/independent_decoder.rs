@@ -8,6 +8,8 @@
 
 const F32_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/example-random-f32.postcard");
 const INT8_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/example-random-int8.postcard");
+const V1_INT8_FILE: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../policy-core/tests/data/v1-he-8-4-int8.postcard");
 
 /// Samples used by the forward-pass comparisons.
 const SAMPLES: usize = 300;
@@ -18,8 +20,8 @@ const SAMPLES: usize = 300;
 
 /// FORMAT.md §1: the ASCII bytes `RIPW`.
 const MAGIC: [u8; 4] = *b"RIPW";
-/// The only format version this decoder knows.
-const VERSION: u64 = 1;
+/// FORMAT.md §1: the versions this decoder knows (they differ only in §4's hidden tanh scale).
+const VERSIONS: std::ops::RangeInclusive<u64> = 1..=2;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Numeric {
@@ -80,6 +82,7 @@ struct Layer {
 
 #[derive(Clone, Debug)]
 struct Model {
+    version: u64,
     numeric: Numeric,
     layer_sizes: Vec<u16>,
     hidden_activation: Activation,
@@ -272,7 +275,7 @@ fn decode(file: &[u8]) -> Result<Model, DecodeError> {
         VarintError::Eof => DecodeError::Truncated,
         VarintError::Invalid => DecodeError::Malformed("version varint".into()),
     })?;
-    if version != VERSION {
+    if !VERSIONS.contains(&version) {
         return Err(DecodeError::UnsupportedVersion(version));
     }
     // 3. Body length, a varint u32, then L body bytes and 4 CRC bytes.
@@ -402,6 +405,7 @@ fn decode(file: &[u8]) -> Result<Model, DecodeError> {
     }
 
     Ok(Model {
+        version,
         numeric,
         layer_sizes,
         hidden_activation,
@@ -598,8 +602,12 @@ fn act_int8(model: &Model, table: &[i32], obs: &[f32]) -> [f32; 2] {
                 let t = tanh_q15(table, u);
                 if last {
                     t_out[c] = t as f32 / 32768.0;
-                } else {
+                } else if model.version == 1 {
+                    // §4, version 1: scale 1/128, (t + 128) >> 8.
                     next.push(((t + 128) >> 8).clamp(-127, 127));
+                } else {
+                    // §4, version 2: scale 1/127, round(127 t / 32768) with halves up.
+                    next.push((127 * t + 16384).div_euclid(32768).clamp(-127, 127));
                 }
             } else {
                 next.push(r.clamp(0, 127));
@@ -731,7 +739,7 @@ fn decodes_shipped_example_files() {
                 let last = model.layers.last().unwrap();
                 assert_eq!(last.output_scale, 1.0 / 32768.0);
                 for layer in &model.layers[..model.layers.len() - 1] {
-                    assert_eq!(layer.output_scale, 1.0 / 128.0, "hidden tanh output_scale");
+                    assert_eq!(layer.output_scale, 1.0 / 127.0, "hidden tanh output_scale (version 2)");
                 }
             }
         }
@@ -815,8 +823,24 @@ fn f64_reference_matches_f32_runtime() {
 
 #[test]
 fn int8_reference_is_bit_exact() {
-    let bytes = read(INT8_FILE);
-    let model = decode(&bytes).unwrap_or_else(|e| panic!("the Int8 example: {e}"));
+    int8_reference_is_bit_exact_on(INT8_FILE, 2);
+}
+
+/// A file written by the exporter of format version 1 (commit aac3f80, `trainer export --init
+/// he --hidden 8,4 --numeric int8 --seed 3`): today's runtime still runs it as quantised then.
+#[test]
+fn int8_reference_is_bit_exact_on_a_version_1_file() {
+    int8_reference_is_bit_exact_on(V1_INT8_FILE, 1);
+}
+
+fn int8_reference_is_bit_exact_on(path: &str, version: u64) {
+    let bytes = read(path);
+    let model = decode(&bytes).unwrap_or_else(|e| panic!("{path}: {e}"));
+    assert_eq!(model.version, version, "{path}");
+    let hidden_scale = if version == 1 { 1.0 / 128.0 } else { 1.0 / 127.0 };
+    for layer in &model.layers[..model.layers.len() - 1] {
+        assert_eq!(layer.output_scale, hidden_scale, "{path}: hidden tanh output_scale");
+    }
     assert_eq!(model.numeric, Numeric::Int8);
     let policy = policy_core::Policy::from_bytes(&bytes).expect("the runtime accepts the Int8 example");
     let header = policy.model().header();

@@ -1,8 +1,8 @@
 //! The int8 forward pass.
 
-use super::Requant;
 use super::dot::{LANE_BYTES, dot_pair, spread};
 use super::tanh::tanh_q12_to_q15;
+use super::{Requant, hidden_tanh_steps};
 use crate::mlp::InferError;
 use crate::weights::{ACTIONS, Activation, LayerRecord, Model};
 
@@ -49,9 +49,10 @@ fn tanh_q15(acc: i32, requant: Requant) -> i32 {
     tanh_q12_to_q15(requant.apply(acc).clamp(Q12_MIN, Q12_MAX))
 }
 
-/// Q15 tanh -> int8 at scale 1/128, rounding half up.
-fn q15_to_int8(t: i32) -> i8 {
-    ((t + 128) >> 8).clamp(-127, 127) as i8
+/// Q15 tanh -> int8 at scale 1/`steps` ([`super::hidden_tanh_steps`]): `round(t * steps /
+/// 2^15)`, halves rounded up. |t| <= 2^15, so `t * steps` cannot overflow.
+fn q15_to_int8(t: i32, steps: i32) -> i8 {
+    ((t * steps + (1 << 14)) >> 15).clamp(-127, 127) as i8
 }
 
 /// int8 forward pass: `input` (already checked) -> the output layer's tanh values in [-1, 1].
@@ -65,6 +66,7 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
     on_layer: &mut impl FnMut(usize),
 ) -> Result<[f32; ACTIONS], InferError> {
     let header = model.header();
+    let tanh_steps = hidden_tanh_steps(model.version());
     let [front, back] = buffers;
     let (mut src, mut dst) = (front, back);
     for (slot, &x) in src.iter_mut().zip(input) {
@@ -92,7 +94,7 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
             for_each_accumulator(layer, x, lanes, |c, acc, r| {
                 if let Some(y) = y.get_mut(c) {
                     *y = match activation {
-                        Activation::Tanh => q15_to_int8(tanh_q15(acc, r)),
+                        Activation::Tanh => q15_to_int8(tanh_q15(acc, r), tanh_steps),
                         Activation::Relu => r.apply(acc).clamp(0, 127) as i8,
                     };
                 }
@@ -109,14 +111,21 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
 mod tests {
     use super::q15_to_int8;
 
+    /// Against `round(t * steps / 32768)` in f64 (halves up), over every Q15 value.
     #[test]
     fn q15_rounds_to_nearest_int8_step() {
-        assert_eq!(q15_to_int8(0), 0);
-        assert_eq!(q15_to_int8(127), 0);
-        assert_eq!(q15_to_int8(128), 1);
-        assert_eq!(q15_to_int8(-129), -1);
-        assert_eq!(q15_to_int8(32767), 127);
-        assert_eq!(q15_to_int8(-32767), -127);
-        assert_eq!(q15_to_int8(16384), 64);
+        for steps in [127, 128] {
+            for t in -32768..=32767 {
+                let want = libm::floor(f64::from(t) * f64::from(steps) / 32768.0 + 0.5).clamp(-127.0, 127.0);
+                assert_eq!(f64::from(q15_to_int8(t, steps)), want, "t {t} steps {steps}");
+            }
+        }
+        // Version 1's rule, (t + 128) >> 8, by hand; and +1 is 127 at either scale.
+        assert_eq!(q15_to_int8(127, 128), 0);
+        assert_eq!(q15_to_int8(128, 128), 1);
+        assert_eq!(q15_to_int8(-129, 128), -1);
+        assert_eq!(q15_to_int8(32767, 127), 127);
+        assert_eq!(q15_to_int8(16384, 127), 64);
+        assert_eq!(q15_to_int8(16384 - 129, 127), 63);
     }
 }

@@ -12,12 +12,29 @@
 //!   `MultiplyByQuantizedMultiplier`):
 //!   - tanh layers: to Q3.12 in an i16 ([`crate::weights::TANH_INPUT_FRAC_BITS`]), then tanh by
 //!     a 257-entry Q15 table with linear interpolation ([`tanh`]); hidden outputs are rounded
-//!     to int8 at scale 1/128 (TFLite's tanh output scale), the output layer keeps Q15;
+//!     to int8 at scale 1/127 ([`hidden_tanh_steps`]), the output layer keeps Q15;
 //!   - ReLU layers: straight to int8 at a calibrated output scale, clamped to [0, 127].
 //!
 //! Why Q3.12 and an interpolated table rather than TFLite's 256-entry int8 LUT: the network's
 //! output feeds the motors, and the goal is a mean error below 0.5% of each output's
 //! range; an int8-indexed table alone quantises the last pre-activation to 1/32 of its range.
+
+/// Why hidden tanh outputs are int8 at 1/127 and not TFLite's 1/128: a trained network drives
+/// many hidden units into saturation, and at 1/128 each saturated unit passes on 127/128
+/// instead of 1. Measured on the default policy's own states on maze and clutter (12,956 steps),
+/// that bias alone took the int8 outputs from a mean error of 0.97% to 1.51% of v's range and
+/// from 1.66% to 2.51% of omega's (`weights/MANIFEST.md`). At 1/127, +/-1 is exactly +/-127.
+///
+/// int8 steps per unit of a hidden tanh layer's output in a weights file of format `version`:
+/// 127 from version 2 on, 128 in version 1 (whose files still run as they were quantised).
+pub const fn hidden_tanh_steps(version: u16) -> i32 {
+    if version < 2 { 128 } else { 127 }
+}
+
+/// The scale of a hidden tanh layer's int8 output in a file of format `version`.
+pub fn hidden_tanh_scale(version: u16) -> f32 {
+    1.0 / hidden_tanh_steps(version) as f32
+}
 
 mod dot;
 mod forward;
@@ -27,7 +44,7 @@ pub mod tanh;
 pub(crate) use dot::LANE_BYTES;
 pub use dot::kernel_self_test;
 pub(crate) use forward::forward_int8;
-pub use quantize::{Int8LayerBuffers, OutputQuant, QuantError, quantize_input, quantize_layer};
+pub use quantize::{Int8LayerBuffers, OutputQuant, QuantError, quantize_input, quantize_layer, weight_scale};
 
 /// A real multiplier M > 0 as `multiplier * 2^(shift - 31)`, `multiplier` in [2^30, 2^31).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

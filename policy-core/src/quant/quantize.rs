@@ -11,7 +11,8 @@ const Q_MAX: f32 = 127.0;
 /// What a layer's output is quantised to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum OutputQuant {
-    /// A hidden tanh layer: Q3.12 into the tanh table, int8 out at scale 1/128.
+    /// A hidden tanh layer: Q3.12 into the tanh table, int8 out at scale 1/127 (what this
+    /// crate's format version gives it, [`super::hidden_tanh_scale`]).
     HiddenTanh,
     /// The output layer: Q3.12 into the tanh table, Q15 out.
     OutputTanh,
@@ -27,7 +28,7 @@ impl OutputQuant {
     /// Scale of the layer's quantised output.
     pub fn output_scale(self) -> f32 {
         match self {
-            OutputQuant::HiddenTanh => 1.0 / 128.0,
+            OutputQuant::HiddenTanh => super::hidden_tanh_scale(crate::weights::FORMAT_VERSION),
             OutputQuant::OutputTanh => 1.0 / 32768.0,
             OutputQuant::Relu { scale } => scale,
         }
@@ -63,6 +64,11 @@ pub enum QuantError {
         /// Output channel.
         channel: usize,
     },
+    /// A given code of this channel is -128, outside the symmetric range [-127, 127].
+    Code {
+        /// Output channel.
+        channel: usize,
+    },
 }
 
 /// f32 observation value -> int8 at `scale`: `clamp(round(x / scale), -127, 127)`.
@@ -70,19 +76,32 @@ pub fn quantize_input(x: f32, scale: f32) -> i8 {
     libm::roundf(x / scale).clamp(-Q_MAX, Q_MAX) as i8
 }
 
+/// The int8 step of a weight row: its largest magnitude / 127 (1 for an all-zero row, so that
+/// every stored scale is positive).
+pub fn weight_scale(row: &[f32]) -> f32 {
+    let largest = row.iter().fold(0.0f32, |m, w| m.max(w.abs()));
+    if largest > 0.0 { largest / Q_MAX } else { 1.0 }
+}
+
 /// Quantises the layer `y = act(W x + b)` (`weights` row-major, `outputs` x `inputs`) whose
 /// input has scale `input_scale`, writing the arrays into `out`.
+///
+/// Each weight becomes the nearest multiple of its row's [`weight_scale`], unless `codes` gives
+/// the multiples (in [-127, 127], laid out as `weights`): a rounding chosen on the host with
+/// calibration data, such as GPTQ's, which the scales, bias and requantisation then follow.
 pub fn quantize_layer(
     weights: &[f32],
     bias: &[f32],
     inputs: usize,
     input_scale: f32,
     output: OutputQuant,
+    codes: Option<&[i8]>,
     out: Int8LayerBuffers<'_>,
 ) -> Result<(), QuantError> {
     let outputs = bias.len();
     let shapes_ok = inputs > 0
         && weights.len() == inputs * outputs
+        && codes.is_none_or(|c| c.len() == weights.len())
         && out.weights.len() == weights.len()
         && out.bias.len() == 4 * outputs
         && out.weight_scales.len() == 4 * outputs
@@ -110,11 +129,21 @@ pub fn quantize_layer(
         .zip(out.weight_scales.as_chunks_mut::<4>().0)
         .zip(out.requant.as_chunks_mut::<{ Requant::BYTES }>().0);
     for (channel, (((((row, &b), q_row), q_bias), q_scale), q_requant)) in channels.enumerate() {
-        let largest = row.iter().fold(0.0f32, |m, w| m.max(w.abs()));
-        // An all-zero row gets scale 1 so that every stored scale is positive.
-        let scale = if largest > 0.0 { largest / Q_MAX } else { 1.0 };
-        for (q, &w) in q_row.iter_mut().zip(row) {
-            *q = libm::roundf(w / scale).clamp(-Q_MAX, Q_MAX) as i8 as u8;
+        let scale = weight_scale(row);
+        match codes.and_then(|c| c.get(channel * inputs..(channel + 1) * inputs)) {
+            Some(given) => {
+                if given.contains(&i8::MIN) {
+                    return Err(QuantError::Code { channel });
+                }
+                for (q, &c) in q_row.iter_mut().zip(given) {
+                    *q = c as u8;
+                }
+            }
+            None => {
+                for (q, &w) in q_row.iter_mut().zip(row) {
+                    *q = libm::roundf(w / scale).clamp(-Q_MAX, Q_MAX) as i8 as u8;
+                }
+            }
         }
         let accumulator_step = f64::from(input_scale) * f64::from(scale);
         let b_q = libm::round(f64::from(b) / accumulator_step).clamp(f64::from(i32::MIN), f64::from(i32::MAX))
@@ -136,6 +165,9 @@ impl core::fmt::Display for QuantError {
             QuantError::Scale => write!(f, "a scale is not positive and finite"),
             QuantError::Multiplier { channel } => {
                 write!(f, "the requantisation multiplier of channel {channel} is not representable (>= 2^30)")
+            }
+            QuantError::Code { channel } => {
+                write!(f, "a given weight code of channel {channel} is -128, outside [-127, 127]")
             }
         }
     }

@@ -1,13 +1,17 @@
 //! Zero-copy decoding and validation of a weights file.
 
-use super::{ACTIONS, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, Malformation, NumericKind};
+use super::{
+    ACTIONS, Activation, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, Malformation, NumericKind,
+    OLDEST_FORMAT_VERSION,
+};
 use crate::frame::{self, Field, FrameError};
 use crate::obs::ObsConfigError;
-use crate::quant::Requant;
+use crate::quant::{Requant, hidden_tanh_scale};
 
 /// A decoded, validated model whose weight arrays borrow the file's bytes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model<'a> {
+    version: u16,
     header: Header<'a>,
     layers: [LayerRecord<'a>; MAX_LAYERS],
 }
@@ -92,7 +96,8 @@ pub enum DecodeError {
     UnsupportedVersion {
         /// The version in the file.
         found: u16,
-        /// The version this decoder reads.
+        /// The newest version this decoder reads (it reads every one from
+        /// [`super::OLDEST_FORMAT_VERSION`] on).
         supported: u16,
     },
     /// The CRC-32 trailer does not match the content: the file is corrupted.
@@ -169,17 +174,15 @@ impl<'a> Model<'a> {
     /// Decodes and validates a weights file without copying its arrays.
     pub fn from_bytes(file: &'a [u8]) -> Result<Self, DecodeError> {
         let opened = frame::open(file, MAGIC)?;
-        if opened.version() != FORMAT_VERSION {
-            return Err(DecodeError::UnsupportedVersion {
-                found: opened.version(),
-                supported: FORMAT_VERSION,
-            });
+        let version = opened.version();
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
+            return Err(DecodeError::UnsupportedVersion { found: version, supported: FORMAT_VERSION });
         }
-        Self::from_body(opened.body()?)
+        Self::from_body(opened.body()?, version)
     }
 
-    /// Parses and validates the postcard body (header and layers).
-    fn from_body(body: &'a [u8]) -> Result<Self, DecodeError> {
+    /// Parses and validates the postcard body (header and layers) of a file of `version`.
+    fn from_body(body: &'a [u8], version: u16) -> Result<Self, DecodeError> {
         let (header, mut rest) = postcard::take_from_bytes::<Header<'a>>(body)
             .map_err(|error| DecodeError::Malformed { part: Part::Header, error: Malformation::of(error) })?;
         validate_header(&header)?;
@@ -190,7 +193,14 @@ impl<'a> Model<'a> {
                 DecodeError::Malformed { part: Part::Layer(index), error: Malformation::of(error) }
             })?;
             if let [inputs, outputs] = *pair {
-                validate_layer(&record, index, usize::from(inputs), usize::from(outputs), header.numeric)?;
+                let shape = LayerShape {
+                    index,
+                    inputs: usize::from(inputs),
+                    outputs: usize::from(outputs),
+                    hidden_tanh: index + 2 < header.layer_sizes.len()
+                        && header.hidden_activation == Activation::Tanh,
+                };
+                validate_layer(&record, shape, header.numeric, version)?;
             }
             *slot = record;
             rest = after;
@@ -198,7 +208,12 @@ impl<'a> Model<'a> {
         if !rest.is_empty() {
             return Err(DecodeError::TrailingBytes { count: rest.len() });
         }
-        Ok(Model { header, layers })
+        Ok(Model { version, header, layers })
+    }
+
+    /// The file's format version ([`super::OLDEST_FORMAT_VERSION`] to [`FORMAT_VERSION`]).
+    pub fn version(&self) -> u16 {
+        self.version
     }
 
     /// The header.
@@ -267,13 +282,23 @@ fn check_len(layer: usize, field: LayerField, bytes: &[u8], expected: usize) -> 
     }
 }
 
-fn validate_layer(
-    record: &LayerRecord<'_>,
-    layer: usize,
+/// Where a layer sits in the network, for [`validate_layer`].
+#[derive(Clone, Copy)]
+struct LayerShape {
+    index: usize,
     inputs: usize,
     outputs: usize,
+    /// A hidden layer of a tanh network (its int8 output scale is fixed by the version).
+    hidden_tanh: bool,
+}
+
+fn validate_layer(
+    record: &LayerRecord<'_>,
+    shape: LayerShape,
     numeric: NumericKind,
+    version: u16,
 ) -> Result<(), DecodeError> {
+    let LayerShape { index: layer, inputs, outputs, hidden_tanh } = shape;
     // Saturating: on a 32-bit controller 65535 x 65535 x 4 would overflow usize.
     let weights = inputs.saturating_mul(outputs);
     let bytes = |per: usize, n: usize| per.saturating_mul(n);
@@ -292,7 +317,12 @@ fn validate_layer(
             check_len(layer, LayerField::Bias, record.bias, bytes(4, outputs))?;
             check_len(layer, LayerField::WeightScales, record.weight_scales, bytes(4, outputs))?;
             check_len(layer, LayerField::Requant, record.requant, bytes(Requant::BYTES, outputs))?;
-            if !(record.output_scale.is_finite() && record.output_scale > 0.0) {
+            let scale_ok = if hidden_tanh {
+                record.output_scale == hidden_tanh_scale(version)
+            } else {
+                record.output_scale.is_finite() && record.output_scale > 0.0
+            };
+            if !scale_ok {
                 return Err(DecodeError::InvalidQuantisation { layer, channel: usize::MAX });
             }
             let (scales, _) = record.weight_scales.as_chunks::<4>();
@@ -338,7 +368,10 @@ impl core::fmt::Display for DecodeError {
                 write!(f, "not a weights file (magic {found:02X?}, expected \"RIPW\")")
             }
             DecodeError::UnsupportedVersion { found, supported } => {
-                write!(f, "format version {found}, this decoder reads version {supported}")
+                write!(
+                    f,
+                    "format version {found}, this decoder reads versions {OLDEST_FORMAT_VERSION} to {supported}"
+                )
             }
             DecodeError::ChecksumMismatch { stored, computed } => {
                 write!(f, "corrupted: CRC-32 is {computed:08X}, the file says {stored:08X}")

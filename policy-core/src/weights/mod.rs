@@ -27,8 +27,14 @@ use serde::{Deserialize, Serialize};
 /// First four bytes of every weights file: "RIPW", Reinforced-Imitation Policy Weights.
 pub const MAGIC: [u8; 4] = *b"RIPW";
 
-/// The format version this crate reads and writes.
-pub const FORMAT_VERSION: u16 = 1;
+/// The format version this crate writes. Version 2 stores the int8 outputs of hidden tanh
+/// layers at scale 1/127, so that tanh's +/-1 is exactly +/-127.
+pub const FORMAT_VERSION: u16 = 2;
+
+/// The oldest format version this crate reads. Version 1 differs from 2 in one thing: hidden
+/// tanh layers of int8 files give their output at scale 1/128 (TFLite's tanh output scale),
+/// where +1 saturates at 127/128; such files still run as they were quantised.
+pub const OLDEST_FORMAT_VERSION: u16 = 1;
 
 /// Most weight layers a model may have (the paper's network has 4: three hidden and the output).
 pub const MAX_LAYERS: usize = 8;
@@ -134,8 +140,8 @@ pub struct LayerRecord<'a> {
     /// int8: per-output-channel fixed-point requantisation (see [`crate::quant`]).
     #[serde(borrow)]
     pub requant: &'a [u8],
-    /// int8: scale of the quantised output (1/128 for tanh, 1/32768 for the output layer,
-    /// calibrated for ReLU). f32: 1.0.
+    /// int8: scale of the quantised output (hidden tanh 1/127, 1/128 in format version 1;
+    /// 1/32768 for the output layer; calibrated for ReLU). f32: 1.0.
     pub output_scale: f32,
 }
 

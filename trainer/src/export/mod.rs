@@ -1,9 +1,12 @@
-//! Export of host parameters to a `policy-core` weights file, f32 or int8.
+//! Export of host parameters to a `policy-core` weights file, f32 or int8 (int8 weights
+//! rounded by [`gptq`] when calibration observations are given).
 
-use crate::params::MlpParams;
+mod gptq;
+
+use crate::params::{Dense, MlpParams};
 use heapless::Vec as FixedVec;
 use policy_core::obs::ObsConfig;
-use policy_core::quant::{Int8LayerBuffers, OutputQuant, quantize_layer};
+use policy_core::quant::{Int8LayerBuffers, OutputQuant, quantize_layer, weight_scale};
 use policy_core::weights::{
     ActionRange, Activation, EncodeError, Header, LayerRecord, MAX_LAYERS, NumericKind, Provenance, encode,
     encoded_len,
@@ -45,11 +48,7 @@ pub fn import_f32(model: &policy_core::weights::Model<'_>) -> Result<MlpParams, 
         .layer_sizes
         .windows(2)
         .zip(model.layers())
-        .map(|(w, l)| crate::params::Dense {
-            inputs: usize::from(w[0]),
-            weights: le_f32(l.weights),
-            bias: le_f32(l.bias),
-        })
+        .map(|(w, l)| Dense { inputs: usize::from(w[0]), weights: le_f32(l.weights), bias: le_f32(l.bias) })
         .collect();
     Ok(MlpParams { layers })
 }
@@ -141,11 +140,55 @@ fn relu_scales(params: &MlpParams, calibration: &[Vec<f32>]) -> Vec<f32> {
         .collect()
 }
 
+/// `value` as the int8 path stores it at `scale`: the nearest step in [lo, 127] steps.
+fn on_grid(value: f64, scale: f32, lo: f64) -> f64 {
+    let scale = f64::from(scale);
+    (value / scale).round().clamp(lo, 127.0) * scale
+}
+
+/// The layer's outputs on each of `inputs` as the int8 network computes them (up to its
+/// integer roundings): weights `codes` times their row scale, the activation, the output grid.
+fn quantised_outputs(layer: &Dense, codes: &[i8], quant: OutputQuant, inputs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let rows: Vec<(Vec<f64>, f64)> = codes
+        .chunks_exact(layer.inputs)
+        .zip(layer.weights.chunks_exact(layer.inputs))
+        .zip(&layer.bias)
+        .map(|((c, w), &b)| {
+            let scale = f64::from(weight_scale(w));
+            (c.iter().map(|&q| f64::from(q) * scale).collect(), f64::from(b))
+        })
+        .collect();
+    inputs
+        .iter()
+        .map(|x| {
+            rows.iter()
+                .map(|(w, b)| {
+                    let z = b + w.iter().zip(x).map(|(w, x)| w * x).sum::<f64>();
+                    match quant {
+                        OutputQuant::Relu { scale } => on_grid(z.max(0.0), scale, 0.0),
+                        _ => on_grid(z.tanh(), quant.output_scale(), -127.0),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 fn layer_bytes(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<LayerBytes>, ExportError> {
     let last = params.layers.len().saturating_sub(1);
     let relu = spec.numeric == NumericKind::Int8 && spec.hidden_activation == Activation::Relu;
     let scales = if relu { relu_scales(params, spec.calibration) } else { Vec::new() };
     let mut input_scale = OBSERVATION_SCALE;
+    // Each layer's calibration inputs as the quantised layers before it compute them: GPTQ
+    // compensates the error the network actually feeds each layer (Frantar et al., Sec. 3).
+    let mut calibration: Vec<Vec<f64>> = match spec.numeric {
+        NumericKind::Int8 => spec
+            .calibration
+            .iter()
+            .map(|o| o.iter().map(|&v| on_grid(f64::from(v), OBSERVATION_SCALE, -127.0)).collect())
+            .collect(),
+        NumericKind::F32 => Vec::new(),
+    };
     let mut out = Vec::with_capacity(params.layers.len());
     for (index, layer) in params.layers.iter().enumerate() {
         let bytes = match spec.numeric {
@@ -178,8 +221,23 @@ fn layer_bytes(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<LayerByt
                     weight_scales: &mut b.weight_scales,
                     requant: &mut b.requant,
                 };
-                quantize_layer(&layer.weights, &layer.bias, layer.inputs, input_scale, quant, buffers)
-                    .map_err(|error| ExportError::Quantise { layer: index, error })?;
+                let row_scales: Vec<f32> =
+                    layer.weights.chunks_exact(layer.inputs).map(weight_scale).collect();
+                let codes = gptq::codes(&layer.weights, layer.inputs, &row_scales, &calibration);
+                quantize_layer(
+                    &layer.weights,
+                    &layer.bias,
+                    layer.inputs,
+                    input_scale,
+                    quant,
+                    codes.as_deref(),
+                    buffers,
+                )
+                .map_err(|error| ExportError::Quantise { layer: index, error })?;
+                if index < last {
+                    let codes: Vec<i8> = b.weights.iter().map(|&q| q as i8).collect();
+                    calibration = quantised_outputs(layer, &codes, quant, &calibration);
+                }
                 input_scale = quant.output_scale();
                 b
             }

@@ -22,6 +22,7 @@ pub mod serial;
 pub mod sil;
 pub mod synthetic;
 pub mod tools;
+pub mod visited;
 
 use std::fmt;
 use std::path::Path;

@@ -7,7 +7,7 @@ use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::realtime::{Devices, OutputFaults, VirtualRobot};
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
-use firmware_sim::{WeightsFile, compare, drive, hil, infer, pil, synthetic, tools};
+use firmware_sim::{WeightsFile, compare, drive, hil, infer, pil, synthetic, tools, visited};
 use std::io;
 use std::io::Read;
 use std::path::PathBuf;
@@ -48,6 +48,13 @@ enum Command {
         /// Seed of the synthetic rooms.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Instead of synthetic rooms, the observations the reference policy meets on the
+        /// fixed evaluation pairs of these maps (comma-separated; --observations is ignored).
+        #[arg(long, value_delimiter = ',')]
+        maps: Vec<String>,
+        /// With --maps: episodes per map (the first N evaluation pairs).
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -405,18 +412,23 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 eprintln!("firmware-sim: {} lines answered, {} rejected", summary.answered, summary.rejected);
             }
         }
-        Command::Compare { policy, reference, observations, seed, json } => {
+        Command::Compare { policy, reference, observations, seed, maps, episodes, json } => {
             let (rf, cf) = (WeightsFile::read(&reference)?, WeightsFile::read(&policy)?);
-            let samples = synthetic::samples(observations, seed);
+            let (samples, source) = if maps.is_empty() {
+                (synthetic::samples(observations, seed), format!("synthetic rooms, seed {seed}"))
+            } else {
+                let states = visited::visited_states(&rf.policy()?, &maps, episodes)?;
+                (
+                    states,
+                    format!("the reference's own steps, {episodes} pairs of each of {}", maps.join(", ")),
+                )
+            };
             let result = compare::compare(&rf.policy()?, &cf.policy()?, &samples)
                 .map_err(|e| format!("comparison failed: {e}"))?;
             if json {
                 println!("{}", serde_json::to_string(&result)?);
             } else {
-                println!(
-                    "{} observations (synthetic rooms, seed {seed}), {} vs {}",
-                    result.observations, cf.path, rf.path
-                );
+                println!("{} observations ({source}), {} vs {}", result.observations, cf.path, rf.path);
                 for (name, unit, s) in [("v", "m/s", result.v), ("omega", "rad/s", result.w)] {
                     println!(
                         "{name:>5}: mean |err| {:.5} {unit} ({:.3}% of range), max |err| {:.5} {unit} ({:.3}% of range)",

@@ -446,12 +446,12 @@ mod tests {
 
     #[test]
     fn reads_a_report_trainer_eval_wrote() {
-        // A file `trainer eval --json` wrote for the shipped default (weights/MANIFEST.md), with
-        // the numbers the README quotes from it.
+        // A file `trainer eval --json` wrote for the paper recipe's int8 export
+        // (weights/MANIFEST.md), with the numbers the README quotes from it.
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/eval-int8.json");
         let file: EvalReport = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
-        assert_eq!((file.overall.episodes, file.overall.success, file.overall.crash), (200, 0.825, 0.045));
-        assert_eq!((file.maps["maze"].success, file.maps["clutter"].success), (0.74, 0.91));
+        assert_eq!((file.overall.episodes, file.overall.success, file.overall.crash), (200, 0.87, 0.04));
+        assert_eq!((file.maps["maze"].success, file.maps["clutter"].success), (0.8, 0.94));
         let out = scratch("recorded.png");
         eval_bars(&[("c1000+CPO".into(), file)], &out).unwrap();
         assert_eq!(decode(&out), (SIZE, true));

@@ -10,7 +10,7 @@ use crate::expert::Expert;
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
-use navsim::rollout::{CommandLimit, run_policy};
+use navsim::rollout::{CommandLimit, EpisodeRun, run_policy};
 use navsim::sim::LaserSpec;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::robot::PERIOD;
@@ -82,6 +82,17 @@ pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
     )
 }
 
+/// [`run_policy`] through the controller's safety field `field` when given.
+pub fn run_through_field(
+    policy: &Policy<'_>,
+    env: &mut Env,
+    pair: Pair,
+    field: Option<&SafetyConfig>,
+) -> EpisodeRun {
+    let limit = |scan: &[f32], v, w| field.map_or((v, w, false), |f| f.limit_command(scan, v, w));
+    run_policy(policy, env, pair, field.map(|_| &limit as CommandLimit<'_>))
+}
+
 /// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios),
 /// under `config` (normally [`EpisodeConfig::evaluation`]).
 pub fn evaluate_map(
@@ -98,9 +109,7 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let limit =
-                |scan: &[f32], v, w| safety_field.map_or((v, w, false), |f| f.limit_command(scan, v, w));
-            let run = run_policy(policy, &mut env, pair, safety_field.map(|_| &limit as CommandLimit<'_>));
+            let run = run_through_field(policy, &mut env, pair, safety_field);
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});

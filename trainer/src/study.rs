@@ -20,7 +20,7 @@ use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::maps::generate::family_of;
 use navsim::pairs::Pair;
-use navsim::rollout::{CommandLimit, EpisodeRun, run_policy};
+use navsim::rollout::EpisodeRun;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
 use policy_core::Policy;
@@ -208,9 +208,7 @@ pub fn study(
         *out.episodes.entry(family.clone()).or_default() += pairs.len();
         let counts = out.failures.entry(family).or_default();
         for pair in pairs {
-            let limit =
-                |scan: &[f32], v, w| safety_field.map_or((v, w, false), |f| f.limit_command(scan, v, w));
-            let run = run_policy(policy, &mut env, pair, safety_field.map(|_| &limit as CommandLimit<'_>));
+            let run = crate::eval::run_through_field(policy, &mut env, pair, safety_field);
             let Some(failure) = classify(&worlds[0], &run) else { continue };
             *counts.entry(failure).or_default() += 1;
             out.examples

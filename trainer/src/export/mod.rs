@@ -66,8 +66,9 @@ pub struct ExportSpec<'a> {
     pub actions: [ActionRange; 2],
     /// Where the model came from.
     pub provenance: Provenance<'a>,
-    /// Observations recorded in the simulator, from which the int8 export of ReLU layers takes
-    /// its activation scales (tanh layers need none: their range is [-1, 1]).
+    /// Observations recorded in the simulator, from which the int8 export takes the activation
+    /// scales of ReLU layers (tanh layers need none: their range is [-1, 1]) and the inputs
+    /// on which [`gptq`] rounds every layer's weights (none: nearest rounding).
     pub calibration: &'a [Vec<f32>],
 }
 
@@ -147,16 +148,19 @@ fn on_grid(value: f64, scale: f32, lo: f64) -> f64 {
 }
 
 /// The layer's outputs on each of `inputs` as the int8 network computes them (up to its
-/// integer roundings): weights `codes` times their row scale, the activation, the output grid.
-fn quantised_outputs(layer: &Dense, codes: &[i8], quant: OutputQuant, inputs: &[Vec<f64>]) -> Vec<Vec<f64>> {
+/// integer roundings): weights `codes` times their row's scale, the activation, the output grid.
+fn quantised_outputs(
+    layer: &Dense,
+    codes: &[i8],
+    row_scales: &[f32],
+    quant: OutputQuant,
+    inputs: &[Vec<f64>],
+) -> Vec<Vec<f64>> {
     let rows: Vec<(Vec<f64>, f64)> = codes
         .chunks_exact(layer.inputs)
-        .zip(layer.weights.chunks_exact(layer.inputs))
+        .zip(row_scales)
         .zip(&layer.bias)
-        .map(|((c, w), &b)| {
-            let scale = f64::from(weight_scale(w));
-            (c.iter().map(|&q| f64::from(q) * scale).collect(), f64::from(b))
-        })
+        .map(|((c, &scale), &b)| (c.iter().map(|&q| f64::from(q) * f64::from(scale)).collect(), f64::from(b)))
         .collect();
     inputs
         .iter()
@@ -236,7 +240,7 @@ fn layer_bytes(params: &MlpParams, spec: &ExportSpec<'_>) -> Result<Vec<LayerByt
                 .map_err(|error| ExportError::Quantise { layer: index, error })?;
                 if index < last {
                     let codes: Vec<i8> = b.weights.iter().map(|&q| q as i8).collect();
-                    calibration = quantised_outputs(layer, &codes, quant, &calibration);
+                    calibration = quantised_outputs(layer, &codes, &row_scales, quant, &calibration);
                 }
                 input_scale = quant.output_scale();
                 b

@@ -52,10 +52,15 @@ pub struct EpisodeConfig {
     pub domain: Domain,
     /// Observation pipeline.
     pub observation: ObsConfig,
-    /// Cast only the beams the observation pools (the frontal 180 deg: 720 of 1080), leaving
-    /// the rest of [`Env::scan`] stale. The observation is the same; the step is cheaper. For
-    /// learning only: the expert and the firmware read whole scans.
-    pub observed_beams_only: bool,
+    /// Cast only what the observation reads: the beams it pools (the frontal 180 deg: 720 of
+    /// 1080), each only as far as its sector's nearest return so far and the observation's
+    /// `range_max` ([`LaserSpec::scan_sector_minimums`]). The observation is bit-identical;
+    /// the step is cheaper. [`Env::scan`] then holds stale values outside the pooled beams
+    /// and lower bounds instead of ranges on all but each sector's nearest beam. When the
+    /// episode's imperfections touch the scan, the pooled beams are cast whole (noise and
+    /// dropouts must see every true range). For learning only: the expert and the firmware
+    /// read whole scans.
+    pub observation_only: bool,
     /// How commands move the robot: exact arcs (default) or Stage's integrator.
     pub integrator: robot::Integrator,
 }
@@ -71,7 +76,7 @@ impl EpisodeConfig {
             laser: LaserSpec::UTM30LX,
             domain: Domain::OFF,
             observation: ObsConfig::PAPER,
-            observed_beams_only: false,
+            observation_only: false,
             integrator: robot::Integrator::Arc,
         }
     }
@@ -242,17 +247,22 @@ impl Env {
     /// Casts the current scan (with the configured noise) and returns it.
     pub fn scan(&mut self) -> &[f32] {
         let world = &self.worlds[self.world];
-        let beams = self.config.laser.beams;
-        let window = match self.config.observation.plan() {
-            Ok(plan) if self.config.observed_beams_only => {
-                plan.first_beam..plan.first_beam + plan.beams_per_sector * plan.sectors
+        let laser = self.config.laser;
+        let noisy = self.imperfections.touches_scan();
+        let pooled = self.config.observation.plan().ok().filter(|_| self.config.observation_only);
+        let window = match pooled {
+            Some(plan) if !noisy => {
+                let cap = f64::from(self.config.observation.range_max);
+                laser.scan_sector_minimums(world.caster(), self.pose, plan, cap, &mut self.scan);
+                return &self.scan;
             }
-            _ => 0..beams,
+            Some(plan) => plan.first_beam..plan.first_beam + plan.beams_per_sector * plan.sectors,
+            None => 0..laser.beams,
         };
-        self.config.laser.scan_beams(world.caster(), self.pose, window.clone(), &mut self.scan);
-        if self.imperfections.touches_scan() {
-            let max = self.config.laser.max_range as f32;
-            let window = window.start.min(beams)..window.end.min(beams);
+        laser.scan_beams(world.caster(), self.pose, window.clone(), &mut self.scan);
+        if noisy {
+            let max = laser.max_range as f32;
+            let window = window.start.min(laser.beams)..window.end.min(laser.beams);
             self.imperfections.apply_to_scan(&mut self.scan[window], max, &mut self.rng);
         }
         &self.scan
@@ -491,6 +501,36 @@ mod tests {
             a.reset().unwrap();
             b.reset().unwrap();
             assert_eq!((a.pose(), a.target()), (b.pose(), b.target()));
+        }
+    }
+
+    #[test]
+    fn observation_only_scans_give_bit_identical_observations_on_real_training_maps() {
+        // Random driving (stalls included) on a seed room, the clutter map and a warehouse
+        // with racks and SLAM speckle, the paper's training settings with and without the cut.
+        let worlds: Vec<World> = ["tm123", "clutter", "warehouse-9001"]
+            .iter()
+            .map(|name| crate::maps::resolve_world(name).unwrap())
+            .collect();
+        let worlds = Arc::new(worlds);
+        let full = EpisodeConfig::training(RewardKind::ShortestPath);
+        let cut = EpisodeConfig { observation_only: true, ..full };
+        let (mut a, mut b) = (Env::new(worlds.clone(), full, 5), Env::new(worlds, cut, 5));
+        let len = full.observation.observation_len();
+        let (mut oa, mut ob) = (vec![0.0f32; len], vec![0.0f32; len]);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for step in 0..3000 {
+            if step % 150 == 0 {
+                a.reset().unwrap();
+                b.reset().unwrap();
+            }
+            let (v, w) = (rng.random_range(0.0..0.7), rng.random_range(-1.0..1.0));
+            a.step(v, w);
+            b.step(v, w);
+            let (ra, rb) = (a.observe(&mut oa).unwrap(), b.observe(&mut ob).unwrap());
+            assert_eq!(ra, rb, "step {step}: bad-reading counts");
+            let bits = |o: &[f32]| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&oa), bits(&ob), "step {step} on {}", a.world().name());
         }
     }
 }

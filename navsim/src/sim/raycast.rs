@@ -19,6 +19,7 @@
 
 use super::distance::DistanceField;
 use super::grid::Grid;
+use policy_core::obs::{HOKUYO_ERROR_CODE_LIMIT_M, PoolingPlan};
 use std::ops::Range;
 
 /// Extra distance added after reaching a cell boundary, so that the next lookup falls in the
@@ -100,6 +101,22 @@ impl RayCaster {
         directions: [[f64; 2]; N],
         max_range: f64,
     ) -> [f64; N] {
+        self.trace(origin, directions, max_range, None)
+    }
+
+    /// The rays of [`RayCaster::cast_lanes`]; with `nearest_floor`, each return also lowers
+    /// the reach of the rays still in flight to that return (but not below the floor), so
+    /// that a ray that cannot return nearer than the nearest so far stops, reading the reach
+    /// it was stopped at. A ray's path does not depend on its reach, so every ray that
+    /// returns within the reach reads exactly what it reads alone.
+    #[inline]
+    fn trace<const N: usize>(
+        &self,
+        origin: [f64; 2],
+        directions: [[f64; 2]; N],
+        max_range: f64,
+        nearest_floor: Option<f64>,
+    ) -> [f64; N] {
         let res = self.grid.resolution();
         let [ox, oy] = self.grid.origin();
         // Padded cell units: the grid's cell (i, j) spans [i + 1, i + 2) x [j + 1, j + 2).
@@ -108,7 +125,8 @@ impl RayCaster {
         if !(x0 >= 0.0 && y0 >= 0.0 && x0 < pw && y0 < ph) {
             return [0.0; N]; // outside the grid, which is blocked
         }
-        let limit = max_range / res;
+        let mut reach = max_range;
+        let mut limit = reach / res;
         let mut lanes = directions.map(|[dx, dy]| Lane::new(x0, y0, dx, dy));
         let mut out = [max_range; N];
         let mut active = N;
@@ -118,13 +136,33 @@ impl RayCaster {
                     continue;
                 }
                 if let Some(t) = lane.advance(&self.jump, self.stride, limit) {
-                    *out = (t * res).min(max_range);
+                    *out = (t * res).min(reach);
                     lane.done = true;
                     active -= 1;
+                    if let Some(floor) = nearest_floor {
+                        reach = reach.min(*out).max(floor);
+                        limit = reach / res;
+                    }
                 }
             }
         }
         out
+    }
+
+    /// Casts `N` rays as [`RayCaster::cast_lanes`] does, each only as far as the nearest
+    /// return among them so far, and no farther than `reach` (nor nearer than `floor`):
+    /// what a minimum over the rays needs. Returns the rays' readings, each exact if it is
+    /// within the reach it had when it stopped, else that reach (a lower bound of its
+    /// range that is not below the minimum).
+    #[inline]
+    pub fn cast_lanes_nearest<const N: usize>(
+        &self,
+        origin: [f64; 2],
+        directions: [[f64; 2]; N],
+        reach: f64,
+        floor: f64,
+    ) -> [f64; N] {
+        self.trace(origin, directions, reach, Some(floor))
     }
 }
 
@@ -252,6 +290,49 @@ impl LaserSpec {
     /// are left as they are. The beam directions are stepped exactly as in a full scan, so a
     /// beam reads the same range either way.
     pub fn scan_beams(&self, caster: &RayCaster, pose: [f64; 3], window: Range<usize>, ranges: &mut [f32]) {
+        let beams = window.end.saturating_sub(window.start);
+        self.cast_groups(caster, pose, window.start, beams, 1, None, ranges);
+    }
+
+    /// What a min-pooling observation reads of the scan, for less work: the `plan`'s sectors
+    /// (`sectors` groups of `beams_per_sector` beams from `first_beam`), each beam cast only as far as the nearest
+    /// return found so far in its sector, and no farther than `cap` (the observation's
+    /// `range_max`, beyond which every range pools to the same value).
+    ///
+    /// The minimum of each sector, taken together with `cap`, is bit-identical to that of a
+    /// full scan: a ray's path does not depend on how far it may go, so a ray that returns
+    /// before the cut-off returns exactly what the full scan reads, and one that would return
+    /// beyond it reads the cut-off, which is not below the sector's minimum. Each other
+    /// entry is that cut-off: a lower bound of its beam's range, not the range. Counts of
+    /// bad readings are the same too: the cut-off stays at or above the Hokuyo's error-code
+    /// limit, so a cut ray reads a valid distance, as its full range would.
+    pub fn scan_sector_minimums(
+        &self,
+        caster: &RayCaster,
+        pose: [f64; 3],
+        plan: PoolingPlan,
+        cap: f64,
+        ranges: &mut [f32],
+    ) {
+        let PoolingPlan { first_beam, beams_per_sector, sectors } = plan;
+        self.cast_groups(caster, pose, first_beam, beams_per_sector, sectors, Some(cap), ranges);
+    }
+
+    /// Casts `groups` consecutive groups of `group_len` beams from beam `start` into `ranges`
+    /// (clipped to the scan). With `cut_off`, each group's rays go no farther than its
+    /// nearest return so far (starting from `cut_off`); without, every ray goes to
+    /// `max_range`.
+    #[allow(clippy::too_many_arguments)]
+    fn cast_groups(
+        &self,
+        caster: &RayCaster,
+        pose: [f64; 3],
+        start: usize,
+        group_len: usize,
+        groups: usize,
+        cut_off: Option<f64>,
+        ranges: &mut [f32],
+    ) {
         let origin = self.origin(pose);
         let (sin_a, cos_a) = (pose[2] + self.angle_min).sin_cos();
         let (sin_inc, cos_inc) = self.angle_increment.sin_cos();
@@ -262,23 +343,49 @@ impl LaserSpec {
             direction = [c * cos_inc - s * sin_inc, s * cos_inc + c * sin_inc];
             d
         };
-        let end = window.end.min(self.beams).min(ranges.len());
-        let start = window.start.min(end);
+        let end = start.saturating_add(group_len.saturating_mul(groups)).min(self.beams).min(ranges.len());
+        let start = start.min(end);
         for _ in 0..start {
             next();
         }
-        let ranges = &mut ranges[start..end];
-        let mut chunks = ranges.chunks_exact_mut(LANES);
-        for chunk in &mut chunks {
-            let directions: [[f64; 2]; LANES] = std::array::from_fn(|_| next());
-            for (r, range) in chunk.iter_mut().zip(caster.cast_lanes(origin, directions, self.max_range)) {
-                *r = range as f32;
+        for group in ranges[start..end].chunks_mut(group_len.max(1)) {
+            let mut reach = cut_off.map_or(self.max_range, |c| c.min(self.max_range));
+            let mut chunks = group.chunks_exact_mut(LANES);
+            for chunk in &mut chunks {
+                let directions: [[f64; 2]; LANES] = std::array::from_fn(|_| next());
+                reach = cast_into(caster, origin, directions, reach, cut_off.is_some(), chunk);
+            }
+            for r in chunks.into_remainder() {
+                reach =
+                    cast_into(caster, origin, [next()], reach, cut_off.is_some(), std::slice::from_mut(r));
             }
         }
-        for r in chunks.into_remainder() {
-            *r = caster.cast_along(origin, next(), self.max_range) as f32;
-        }
     }
+}
+
+/// Casts `directions` from `origin` within `reach` into `out`, and returns the reach of the
+/// rays that follow: with `nearest`, the nearest return so far (the rays themselves stop at
+/// it, [`RayCaster::cast_lanes_nearest`]), else `reach` unchanged.
+fn cast_into<const N: usize>(
+    caster: &RayCaster,
+    origin: [f64; 2],
+    directions: [[f64; 2]; N],
+    reach: f64,
+    nearest: bool,
+    out: &mut [f32],
+) -> f64 {
+    // A reading below the Hokuyo's error-code limit is invalid, not near, so a reach stops
+    // there: a cut ray then reads a valid distance, as its full range would.
+    let floor = f64::from(HOKUYO_ERROR_CODE_LIMIT_M);
+    let ranges = if nearest {
+        caster.cast_lanes_nearest(origin, directions, reach, floor)
+    } else {
+        caster.cast_lanes(origin, directions, reach)
+    };
+    for (r, range) in out.iter_mut().zip(ranges) {
+        *r = range as f32;
+    }
+    if nearest { ranges.iter().fold(reach, |m, &r| m.min(r)).max(floor) } else { reach }
 }
 
 #[cfg(test)]
@@ -423,5 +530,47 @@ mod tests {
         assert!((ranges[540] - 6.95).abs() < 1e-5, "ahead");
         assert!((ranges[180] - 2.95).abs() < 1e-5, "right (-90 deg)");
         assert!((ranges[900] - 4.95).abs() < 1e-5, "left (+90 deg)");
+    }
+
+    #[test]
+    fn sector_minimums_equal_the_minimum_of_each_sector_of_the_full_scan() {
+        // Cluttered room with single-cell specks (thin obstacles that rays can miss), sectors
+        // of 7 beams (not a multiple of the lanes) and of 20, and caps inside and beyond the
+        // room, from origins anywhere, also inside walls and specks.
+        let mut grid = room();
+        let mut state = 7u64;
+        for _ in 0..300 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            grid.set((state >> 33) as usize % 200, (state >> 13) as usize % 160, Cell::Occupied);
+        }
+        let caster = RayCaster::new(grid);
+        let laser = LaserSpec::UTM30LX;
+        let plans = [
+            PoolingPlan { first_beam: 180, beams_per_sector: 20, sectors: 36 },
+            PoolingPlan { first_beam: 3, beams_per_sector: 7, sectors: 150 },
+        ];
+        let (mut full, mut cut) = (vec![0.0f32; laser.beams], vec![0.0f32; laser.beams]);
+        let mut cut_somewhere = false;
+        for k in 0..400 {
+            let pose = [-1.1 + (k % 41) as f64 * 0.253, -2.1 + (k % 31) as f64 * 0.27, k as f64 * 0.917];
+            laser.scan(&caster, pose, &mut full);
+            for plan in plans {
+                for cap in [1.5, 10.0, 40.0] {
+                    laser.scan_sector_minimums(&caster, pose, plan, cap, &mut cut);
+                    let window = plan.first_beam..plan.first_beam + plan.sectors * plan.beams_per_sector;
+                    for (f, c) in full[window.clone()]
+                        .chunks(plan.beams_per_sector)
+                        .zip(cut[window].chunks(plan.beams_per_sector))
+                    {
+                        let pooled = |s: &[f32]| s.iter().fold(cap as f32, |m, &r| m.min(r));
+                        assert_eq!(pooled(f).to_bits(), pooled(c).to_bits(), "pose {pose:?} cap {cap}");
+                        // Every entry is a lower bound of its beam's range (or the range).
+                        assert!(f.iter().zip(c).all(|(f, c)| c <= f), "pose {pose:?} cap {cap}");
+                        cut_somewhere |= f.iter().zip(c).any(|(f, c)| c < f);
+                    }
+                }
+            }
+        }
+        assert!(cut_somewhere, "no ray was ever cut short: the test exercises nothing");
     }
 }

@@ -130,7 +130,7 @@ impl Learner {
         EpisodeConfig {
             collision_penalty: self.config.collision_penalty,
             observation: self.config.architecture().0,
-            observed_beams_only: true,
+            observation_only: true,
             domain: self.config.domain,
             ..EpisodeConfig::training(self.config.reward.into())
         }

@@ -1,6 +1,9 @@
 //! `bench learn`'s GEMM figure: the trainer's matrix kernel ([`crate::nn::kernel`]) on the
 //! paper network's largest layer (300 x 1000, 80% of its multiply-adds) at batch 8192, next to
-//! reference SGEMMs timed in the same run, all on one thread:
+//! reference SGEMMs timed in the same run, all on one thread. The trainer's figure is the
+//! layer's pass as the networks run a batch ([`Mlp::predict_chunks`]: chunks of
+//! [`crate::nn::CHUNK`] columns, bias included); the kernel called once on all 8192 columns,
+//! a shape the trainer never multiplies, is reported beside it. The references:
 //!
 //! - OpenBLAS's `cblas_sgemm`, loaded at run time from the system's `libopenblas.so.0` when
 //!   there is one (Debian: `apt-get install libopenblas0-pthread`), with its thread count set
@@ -8,6 +11,8 @@
 //! - `matrixmultiply::sgemm` (bluss; the kernel nalgebra and ndarray use), always.
 
 use crate::nn::kernel::{Operand, product};
+use crate::nn::{Activation, Mlp};
+use crate::params::{Dense, MlpParams};
 use nalgebra::DMatrix;
 use serde::Serialize;
 use std::ffi::{CStr, c_char, c_int, c_void};
@@ -28,8 +33,10 @@ pub struct GemmFigure {
 /// The trainer's kernel and the references.
 #[derive(Clone, Debug, Serialize)]
 pub struct GemmBench {
-    /// The trainer's kernel.
+    /// The trainer's kernel, as the networks run the batch (in column chunks).
     pub trainer: GemmFigure,
+    /// The trainer's kernel called once on the whole batch.
+    pub trainer_single_call: GemmFigure,
     /// The references, OpenBLAS first when present.
     pub references: Vec<GemmFigure>,
     /// Why OpenBLAS is missing, when it is.
@@ -154,16 +161,37 @@ fn matrixmultiply(a: &DMatrix<f32>, b: &DMatrix<f32>, c: &mut DMatrix<f32>) {
 /// Times every kernel on the same operands, `rounds` interleaved rounds each, and keeps each
 /// kernel's best round (the machine is shared and noisy; the best round is the kernel's).
 pub fn bench_gemm(rounds: usize) -> GemmBench {
-    let (m, k, n) = SHAPE;
+    bench_gemm_on(SHAPE, rounds).0
+}
+
+/// [`bench_gemm`] on `(outputs, inputs, batch)`, also returning each kernel's product.
+fn bench_gemm_on((m, k, n): (usize, usize, usize), rounds: usize) -> (GemmBench, Vec<DMatrix<f32>>) {
     let a = DMatrix::from_fn(m, k, |i, j| (((i * 7 + j * 3) % 19) as f32 - 9.0) * 0.01);
     let b = DMatrix::from_fn(k, n, |i, j| (((i * 5 + j * 11) % 23) as f32 - 11.0) * 0.01);
-    let mut c = DMatrix::zeros(m, n);
     let macs = (m * k * n) as f64;
     let openblas = OpenBlas::load();
-    let mut kernels: Vec<Kernel> = vec![(
-        format!("trainer: gemm 0.19 ({})", crate::nn::kernel::instruction_set()),
-        Box::new(|c: &mut DMatrix<f32>| product(c.as_mut_slice(), Operand::of(&a), Operand::of(&b), false)),
-    )];
+    // The layer as a one-layer network (weights `a`, zero bias), run on one thread.
+    let layer = Mlp::from_params(
+        &MlpParams {
+            layers: vec![Dense { inputs: k, weights: a.transpose().as_slice().to_vec(), bias: vec![0.0; m] }],
+        },
+        Activation::Linear,
+        Activation::Linear,
+    );
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a one-thread pool");
+    let kernel = crate::nn::kernel::instruction_set();
+    let mut kernels: Vec<Kernel> = vec![
+        (
+            format!("trainer: gemm 0.19 ({kernel}), {}-column chunks", crate::nn::CHUNK),
+            Box::new(|c: &mut DMatrix<f32>| *c = one_thread.install(|| layer.predict_chunks(&b))),
+        ),
+        (
+            format!("trainer: gemm 0.19 ({kernel}), one call"),
+            Box::new(|c: &mut DMatrix<f32>| {
+                product(c.as_mut_slice(), Operand::of(&a), Operand::of(&b), false)
+            }),
+        ),
+    ];
     if let Ok(blas) = &openblas {
         kernels.push((blas.name.clone(), Box::new(|c: &mut DMatrix<f32>| blas.multiply(&a, &b, c))));
     }
@@ -172,15 +200,44 @@ pub fn bench_gemm(rounds: usize) -> GemmBench {
         Box::new(|c: &mut DMatrix<f32>| matrixmultiply(&a, &b, c)),
     ));
     let mut best = vec![0.0f64; kernels.len()];
+    let mut products = vec![DMatrix::zeros(m, n); kernels.len()];
     for _ in 0..rounds.max(1) {
-        for ((_, run), best) in kernels.iter().zip(best.iter_mut()) {
-            run(&mut c); // warm: packing buffers, page faults
+        for (((_, run), best), c) in kernels.iter().zip(best.iter_mut()).zip(products.iter_mut()) {
+            run(c); // warm: packing buffers, page faults
             let start = Instant::now();
-            run(&mut c);
+            run(c);
             *best = best.max(macs / start.elapsed().as_secs_f64() / 1e9);
         }
     }
     let mut figures = kernels.into_iter().zip(best).map(|((name, _), gmacs)| GemmFigure { name, gmacs });
-    let trainer = figures.next().expect("the trainer's kernel is first");
-    GemmBench { trainer, references: figures.collect(), openblas_missing: openblas.err() }
+    let trainer = figures.next().expect("the trainer's chunked pass is first");
+    let trainer_single_call = figures.next().expect("the trainer's single call is second");
+    let bench = GemmBench {
+        trainer,
+        trainer_single_call,
+        references: figures.collect(),
+        openblas_missing: openblas.err(),
+    };
+    (bench, products)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_timed_kernel_computes_the_layers_product() {
+        // Against an f64 triple loop, on a batch of three chunks and a bit (so the last chunk
+        // is partial): a kernel that timed the wrong product would make its figure meaningless.
+        let (m, k, n) = (30, 100, 2 * crate::nn::CHUNK + 77);
+        let (bench, products) = bench_gemm_on((m, k, n), 1);
+        assert_eq!(products.len(), 2 + bench.references.len());
+        let a = DMatrix::from_fn(m, k, |i, j| (((i * 7 + j * 3) % 19) as f64 - 9.0) * 0.01);
+        let b = DMatrix::from_fn(k, n, |i, j| (((i * 5 + j * 11) % 23) as f64 - 11.0) * 0.01);
+        let want = &a * &b;
+        for c in &products {
+            let worst = c.iter().zip(want.iter()).map(|(c, w)| (f64::from(*c) - w).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-5, "off by {worst}");
+        }
+    }
 }

@@ -131,8 +131,8 @@ pub struct LearnBench {
     /// Mean wall time of one behaviour-cloning step (batch 128, forward with dropout, L1,
     /// backward, Adam) on the same network, milliseconds.
     pub bc_step_ms: f64,
-    /// The trainer's kernel on the 300 x 1000 layer's forward product at batch 8192, one
-    /// thread, G multiply-adds per second.
+    /// The trainer's 300 x 1000 layer forward at batch 8192 as the networks run a batch (in
+    /// column chunks), one thread, G multiply-adds per second.
     pub gemm_gmacs: f64,
     /// What the trainer's kernel is.
     pub gemm: String,

@@ -137,7 +137,7 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
                 println!("behaviour-cloning step, batch 128: {:.2} ms", r.bc_step_ms);
                 println!("300x1000 layer forward at batch 8192, one thread:");
                 let k = &r.gemm_kernels;
-                for f in std::iter::once(&k.trainer).chain(&k.references) {
+                for f in [&k.trainer, &k.trainer_single_call].into_iter().chain(&k.references) {
                     println!("  {:<60} {:>6.1} G multiply-adds/s", f.name, f.gmacs);
                 }
                 if let Some(why) = &k.openblas_missing {

@@ -101,14 +101,15 @@ impl RayCaster {
         directions: [[f64; 2]; N],
         max_range: f64,
     ) -> [f64; N] {
-        self.trace(origin, directions, max_range, None)
+        self.trace(origin, directions, max_range, None).0
     }
 
-    /// The rays of [`RayCaster::cast_lanes`]; with `nearest_floor`, each return also lowers
-    /// the reach of the rays still in flight to that return (but not below the floor), so
-    /// that a ray that cannot return nearer than the nearest so far stops, reading the reach
-    /// it was stopped at. A ray's path does not depend on its reach, so every ray that
-    /// returns within the reach reads exactly what it reads alone.
+    /// The rays of [`RayCaster::cast_lanes`], and the reach they end with. With
+    /// `nearest_floor`, each return also lowers the reach of the rays still in flight to that
+    /// return (but not below the floor), so that a ray that cannot return nearer than the
+    /// nearest so far stops, reading the reach it was stopped at: what a minimum over the rays
+    /// needs. A ray's path does not depend on its reach, so every ray that returns within the
+    /// reach reads exactly what it reads alone. Without, the reach stays `max_range`.
     #[inline]
     fn trace<const N: usize>(
         &self,
@@ -116,14 +117,14 @@ impl RayCaster {
         directions: [[f64; 2]; N],
         max_range: f64,
         nearest_floor: Option<f64>,
-    ) -> [f64; N] {
+    ) -> ([f64; N], f64) {
         let res = self.grid.resolution();
         let [ox, oy] = self.grid.origin();
         // Padded cell units: the grid's cell (i, j) spans [i + 1, i + 2) x [j + 1, j + 2).
         let (x0, y0) = ((origin[0] - ox) / res + 1.0, (origin[1] - oy) / res + 1.0);
         let (pw, ph) = (self.stride as f64, (self.jump.len() / self.stride) as f64);
         if !(x0 >= 0.0 && y0 >= 0.0 && x0 < pw && y0 < ph) {
-            return [0.0; N]; // outside the grid, which is blocked
+            return ([0.0; N], max_range); // outside the grid, which is blocked
         }
         let mut reach = max_range;
         let mut limit = reach / res;
@@ -146,23 +147,7 @@ impl RayCaster {
                 }
             }
         }
-        out
-    }
-
-    /// Casts `N` rays as [`RayCaster::cast_lanes`] does, each only as far as the nearest
-    /// return among them so far, and no farther than `reach` (nor nearer than `floor`):
-    /// what a minimum over the rays needs. Returns the rays' readings, each exact if it is
-    /// within the reach it had when it stopped, else that reach (a lower bound of its
-    /// range that is not below the minimum).
-    #[inline]
-    pub fn cast_lanes_nearest<const N: usize>(
-        &self,
-        origin: [f64; 2],
-        directions: [[f64; 2]; N],
-        reach: f64,
-        floor: f64,
-    ) -> [f64; N] {
-        self.trace(origin, directions, reach, Some(floor))
+        (out, reach)
     }
 }
 
@@ -348,44 +333,39 @@ impl LaserSpec {
         for _ in 0..start {
             next();
         }
+        // A reading below the Hokuyo's error-code limit is invalid, not near, so a reach stops
+        // there: a cut ray then reads a valid distance, as its full range would.
+        let floor = cut_off.map(|_| f64::from(HOKUYO_ERROR_CODE_LIMIT_M));
         for group in ranges[start..end].chunks_mut(group_len.max(1)) {
             let mut reach = cut_off.map_or(self.max_range, |c| c.min(self.max_range));
             let mut chunks = group.chunks_exact_mut(LANES);
             for chunk in &mut chunks {
                 let directions: [[f64; 2]; LANES] = std::array::from_fn(|_| next());
-                reach = cast_into(caster, origin, directions, reach, cut_off.is_some(), chunk);
+                reach = cast_into(caster, origin, directions, reach, floor, chunk);
             }
             for r in chunks.into_remainder() {
-                reach =
-                    cast_into(caster, origin, [next()], reach, cut_off.is_some(), std::slice::from_mut(r));
+                reach = cast_into(caster, origin, [next()], reach, floor, std::slice::from_mut(r));
             }
         }
     }
 }
 
-/// Casts `directions` from `origin` within `reach` into `out`, and returns the reach of the
-/// rays that follow: with `nearest`, the nearest return so far (the rays themselves stop at
-/// it, [`RayCaster::cast_lanes_nearest`]), else `reach` unchanged.
+/// Casts `directions` from `origin` within `reach` into `out` ([`RayCaster::trace`]), and
+/// returns the reach of the rays that follow: with a `nearest_floor`, the nearest return so
+/// far, else `reach` unchanged.
 fn cast_into<const N: usize>(
     caster: &RayCaster,
     origin: [f64; 2],
     directions: [[f64; 2]; N],
     reach: f64,
-    nearest: bool,
+    nearest_floor: Option<f64>,
     out: &mut [f32],
 ) -> f64 {
-    // A reading below the Hokuyo's error-code limit is invalid, not near, so a reach stops
-    // there: a cut ray then reads a valid distance, as its full range would.
-    let floor = f64::from(HOKUYO_ERROR_CODE_LIMIT_M);
-    let ranges = if nearest {
-        caster.cast_lanes_nearest(origin, directions, reach, floor)
-    } else {
-        caster.cast_lanes(origin, directions, reach)
-    };
+    let (ranges, reach) = caster.trace(origin, directions, reach, nearest_floor);
     for (r, range) in out.iter_mut().zip(ranges) {
         *r = range as f32;
     }
-    if nearest { ranges.iter().fold(reach, |m, &r| m.min(r)).max(floor) } else { reach }
+    reach
 }
 
 #[cfg(test)]

@@ -26,14 +26,19 @@ static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 const SUCCESS: RGBColor = RGBColor(46, 160, 67);
 const TIMEOUT: RGBColor = RGBColor(245, 150, 30);
 const CRASH: RGBColor = RGBColor(214, 39, 40);
-/// One colour per run (cycled): distinct hues, none of them white.
-const RUNS: [RGBColor; 6] = [
+/// One colour per run (cycled): matplotlib's ten-colour `tab10` cycle, distinct hues, none of
+/// them white, enough for the reproduction's ten runs to differ.
+const RUNS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
 ];
 
 /// The columns of a training-metrics CSV that the plots read. Columns are found by header name,
@@ -349,6 +354,15 @@ mod tests {
 
     fn metrics(rows: &[String]) -> String {
         format!("{HEADER}\n{}\n", rows.join("\n"))
+    }
+
+    #[test]
+    fn the_reproductions_ten_runs_get_ten_different_colours() {
+        // `trainer reproduction` plots up to ten runs (results/reproduction/): with a shorter
+        // cycle two of them were drawn alike.
+        for (i, a) in RUNS.iter().enumerate() {
+            assert!(RUNS[i + 1..].iter().all(|b| b != a), "colour {i} repeats");
+        }
     }
 
     #[test]

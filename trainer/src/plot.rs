@@ -27,7 +27,7 @@ const SUCCESS: RGBColor = RGBColor(46, 160, 67);
 const TIMEOUT: RGBColor = RGBColor(245, 150, 30);
 const CRASH: RGBColor = RGBColor(214, 39, 40);
 /// One colour per run (cycled): matplotlib's ten-colour `tab10` cycle, distinct hues, none of
-/// them white, enough for the reproduction's ten runs to differ.
+/// them white, enough for the reproduction's seven RL runs to differ.
 const RUNS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -357,9 +357,9 @@ mod tests {
     }
 
     #[test]
-    fn the_reproductions_ten_runs_get_ten_different_colours() {
-        // `trainer reproduction` plots up to ten runs (results/reproduction/): with a shorter
-        // cycle two of them were drawn alike.
+    fn no_two_run_colours_are_alike() {
+        // `trainer reproduction` plots seven RL runs (results/reproduction/): with the former
+        // six-colour cycle two of them were drawn alike.
         for (i, a) in RUNS.iter().enumerate() {
             assert!(RUNS[i + 1..].iter().all(|b| b != a), "colour {i} repeats");
         }

@@ -37,7 +37,31 @@ pub struct RlStage {
     pub maps: &'static [&'static str],
     /// Domain randomisation of the training episodes.
     pub domain: Domain,
+    /// A second RL run after this one, with less exploration noise.
+    pub refine: Option<Refinement>,
 }
+
+/// A second RL run (beyond the paper; issue 12) that continues the first from its last
+/// checkpoint, policy and value network, with the same settings except a smaller exploration
+/// noise (the Gaussian's std restarts at `initial_std`; `rl::setup::initial_networks`).
+///
+/// Why: the robot runs the Gaussian's mean, and CPO barely shrinks the std it starts with (the
+/// seed's 0.5 m/s and 0.75 rad/s; the default's entropy moved from -0.98 to -1.04 nats in 1000
+/// iterations). Under that much noise the mean is scored by what its samples do: where two ways
+/// round an obstacle are both good, samples take one or the other and the mean may sit between
+/// them, which is the oscillation in front of doorways and walls that the failure study
+/// (`results/failure-study/`) found in most timeouts. With a small std the episodes the
+/// policy learns from are close to what the deterministic robot does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refinement {
+    /// Initial std of (v, omega) of the second run.
+    pub initial_std: [f64; 2],
+    /// Its iterations.
+    pub iterations: usize,
+}
+
+/// The refinement run's folder inside a recipe's folder.
+pub const REFINE_DIR: &str = "rl-refine";
 
 impl RlStage {
     /// The training maps, short: the list, or its first three and a count.
@@ -75,6 +99,7 @@ const fn cpo(reward: Reward) -> Option<RlStage> {
         collision_penalty: 0.0,
         maps: TM123,
         domain: Domain::OFF,
+        refine: None,
     })
 }
 
@@ -85,6 +110,7 @@ const fn trpo(reward: Reward, penalty: f64, maps: &'static [&'static str]) -> Op
         collision_penalty: penalty,
         maps,
         domain: Domain::OFF,
+        refine: None,
     })
 }
 
@@ -201,6 +227,7 @@ pub const RECIPES: &[Recipe] = &[
             collision_penalty: 0.0,
             maps: &["tm1"],
             domain: Domain::OFF,
+            refine: None,
         }),
         v2r: false,
         paper: "49.5 / 15.5 / 35",
@@ -246,6 +273,24 @@ pub const RECIPES: &[Recipe] = &[
             collision_penalty: 0.0,
             maps: BUILDINGS,
             domain: Domain::REAL_ROBOT,
+            refine: None,
+        }),
+        v2r: false,
+        paper: "not in the paper",
+    },
+    // Beyond the paper (issue 12): the default's recipe, then a refinement with a fifth of
+    // its v noise and a quarter of its omega noise (`Refinement` says why). Its first stage is
+    // c1000+CPO_buildings itself, so a copy of that recipe's folder starts it at the second.
+    Recipe {
+        name: "c1000+CPO_buildings_refined",
+        demos: Some("c1000"),
+        rl: Some(RlStage {
+            algorithm: Algorithm::Cpo,
+            reward: Reward::Shortest,
+            collision_penalty: 0.0,
+            maps: BUILDINGS,
+            domain: Domain::REAL_ROBOT,
+            refine: Some(Refinement { initial_std: [0.1, 0.2], iterations: 400 }),
         }),
         v2r: false,
         paper: "not in the paper",
@@ -268,6 +313,8 @@ pub struct Budget {
     pub steps_per_iteration: usize,
     /// Seed of every stage.
     pub seed: u64,
+    /// Iterations of the refinement run, for recipes that have one (None: the recipe's).
+    pub refine_iterations: Option<usize>,
 }
 
 impl Default for Budget {
@@ -278,6 +325,7 @@ impl Default for Budget {
             iterations: rl.iterations,
             steps_per_iteration: rl.steps_per_iteration,
             seed: rl.seed,
+            refine_iterations: None,
         }
     }
 }
@@ -375,6 +423,18 @@ impl Recipe {
         if let stopped @ Progress::Stopped { .. } = run.train(stop)? {
             return Ok(stopped);
         }
+        let run_dir = match stage.refine {
+            Some(refine) => {
+                let refine_dir = dir.join(REFINE_DIR);
+                if let stopped @ Progress::Stopped { .. } =
+                    refine_stage(&run_dir, &refine_dir, refine, budget, stop)?
+                {
+                    return Ok(stopped);
+                }
+                refine_dir
+            }
+            None => run_dir,
+        };
         let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
         let file =
             export_checkpoint(&checkpoint, NumericKind::F32, self.name, &crate::export::current_commit())?;
@@ -382,6 +442,33 @@ impl Recipe {
         eprintln!("{}: wrote {}", self.name, out.display());
         Ok(Progress::Finished)
     }
+}
+
+/// Runs (or resumes) the refinement in `refine_dir` from the finished first run in `first_dir`.
+fn refine_stage(
+    first_dir: &Path,
+    refine_dir: &Path,
+    refine: Refinement,
+    budget: Budget,
+    stop: &AtomicBool,
+) -> Result<Progress, Box<dyn std::error::Error>> {
+    let iterations = budget.refine_iterations.unwrap_or(refine.iterations);
+    let mut run = if refine_dir.join(CHECKPOINT).exists() {
+        let mut run = Run::resume(refine_dir)?;
+        run.learner.config.iterations = run.learner.config.iterations.max(iterations);
+        run
+    } else {
+        let first = first_dir.join(CHECKPOINT);
+        let config =
+            RlConfig { initial_std: refine.initial_std, iterations, ..Checkpoint::load(&first)?.config };
+        eprintln!(
+            "refinement: {iterations} iterations from {} with std {:?}",
+            first.display(),
+            refine.initial_std
+        );
+        Run::start(refine_dir, config, Some(&first))?
+    };
+    run.train(stop)
 }
 
 /// An `il.postcard` left by an earlier run is reused only if it was made by the same recipe
@@ -457,6 +544,7 @@ mod tests {
             "V2R_1.0",
             "c1000_V2R+CPO_V2R",
             "c1000+CPO_buildings",
+            "c1000+CPO_buildings_refined",
         ];
         assert_eq!(RECIPES.len(), names.len());
         for name in names {

@@ -161,10 +161,9 @@ pub fn bench_learn(
 ) -> Result<LearnBench, Box<dyn std::error::Error>> {
     use crate::demos::Demonstrations;
     use crate::il::{BcConfig, IL_ACTIONS, train_bc};
-    use crate::rl::learner::{Learner, fresh_value};
-    use crate::rl::setup::{initial_policy, training_worlds};
-    let (policy, _) = initial_policy(&config, None)?;
-    let value = fresh_value(&config);
+    use crate::rl::learner::Learner;
+    use crate::rl::setup::{Start, initial_networks, training_worlds};
+    let Start { policy, value, .. } = initial_networks(&config, None)?;
     let worlds = training_worlds(&config)?;
     let mut learner = Learner::new(config.clone(), policy, value, worlds.clone());
     // Several iterations, and the median one reported: this machine's speed drifts by tens

@@ -3,6 +3,7 @@
 use super::args::Architecture;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
 use crate::rl::run::{Progress, Run};
+use crate::rl::settings::{Setting, SettingError, apply};
 use clap::ValueEnum;
 use std::path::PathBuf;
 
@@ -30,7 +31,7 @@ pub enum RewardArg {
 /// The flags a resumed run cannot take: its settings are the checkpoint's, so giving one of
 /// these with `--resume` is an error rather than silently ignored (only `--iterations` may
 /// extend the run).
-const RESUME_IGNORES: [&str; 14] = [
+const RESUME_IGNORES: [&str; 15] = [
     "init",
     "algo",
     "reward",
@@ -45,6 +46,7 @@ const RESUME_IGNORES: [&str; 14] = [
     "architecture",
     "seed",
     "checkpoint_every",
+    "settings",
 ];
 
 #[derive(clap::Args)]
@@ -103,12 +105,16 @@ pub struct RlArgs {
     /// Checkpoint every N iterations (and after the last).
     #[arg(long, default_value_t = RlConfig::default().checkpoint_every)]
     pub checkpoint_every: usize,
+    /// Change any other setting (a field of the run's config.json, e.g. initial_std=[0.1,0.2]),
+    /// after the flags above; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Setting::parse)]
+    pub settings: Vec<Setting>,
 }
 
 impl RlArgs {
     /// The run's settings (everything not named on the command line keeps the seed default).
-    pub fn config(&self) -> RlConfig {
-        RlConfig {
+    pub fn config(&self) -> Result<RlConfig, SettingError> {
+        let flags = RlConfig {
             algorithm: match self.algo {
                 AlgoArg::Cpo => Algorithm::Cpo,
                 AlgoArg::Trpo => Algorithm::Trpo,
@@ -131,7 +137,8 @@ impl RlArgs {
             seed: self.seed,
             checkpoint_every: self.checkpoint_every,
             ..RlConfig::default()
-        }
+        };
+        apply(&flags, &self.settings)
     }
 }
 
@@ -143,7 +150,7 @@ pub fn rl(args: &RlArgs) -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("resuming {} at iteration {}", args.out.display(), run.iteration);
         run
     } else {
-        Run::start(&args.out, args.config(), args.init.as_deref())?
+        Run::start(&args.out, args.config()?, args.init.as_deref())?
     };
     // Ctrl-C or SIGTERM: a checkpoint after the current iteration, then `--resume` goes on.
     let stop = crate::stop::on_signals()?;
@@ -156,4 +163,27 @@ pub fn rl(args: &RlArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: RlArgs,
+    }
+
+    #[test]
+    fn set_changes_what_no_flag_names_refuses_a_budget_field_and_is_refused_on_resume() {
+        let parse = |extra: &[&str]| Cli::try_parse_from([&["rl", "--out", "x"], extra].concat());
+        let config = parse(&["--max-kl", "0.01", "--set", "initial_std=[0.1, 0.2]"]).unwrap().args.config();
+        let config = config.unwrap();
+        assert_eq!((config.initial_std, config.max_kl), ([0.1, 0.2], 0.01));
+        let budget = parse(&["--set", "iterations=5"]).unwrap().args.config();
+        assert_eq!(budget.unwrap_err(), SettingError::BudgetField("iterations".into()));
+        assert!(parse(&["--resume", "--set", "max_kl=0.1"]).is_err());
+    }
 }

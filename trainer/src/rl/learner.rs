@@ -355,7 +355,7 @@ impl Advantages {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rl::setup::{initial_policy, training_worlds};
+    use crate::rl::setup::{Start, initial_networks, training_worlds};
 
     /// KL(new || old) of diagonal Gaussians written out in f64 from the networks' outputs,
     /// independent of `GaussianPolicy::mean_kl`.
@@ -387,8 +387,7 @@ mod tests {
                 collision_penalty: if algorithm == Algorithm::Trpo { 1.0 } else { 0.0 },
                 ..RlConfig::default()
             };
-            let (policy, _) = initial_policy(&config, None).unwrap();
-            let value = fresh_value(&config);
+            let Start { policy, value, .. } = initial_networks(&config, None).unwrap();
             let mut learner = Learner::new(config.clone(), policy, value, training_worlds(&config).unwrap());
             let mut moved = false;
             for i in 0..3 {
@@ -433,13 +432,9 @@ mod tests {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
-                let (policy, _) = initial_policy(&config, None).unwrap();
-                let mut learner = Learner::new(
-                    config.clone(),
-                    policy,
-                    fresh_value(&config),
-                    training_worlds(&config).unwrap(),
-                );
+                let Start { policy, value, .. } = initial_networks(&config, None).unwrap();
+                let mut learner =
+                    Learner::new(config.clone(), policy, value, training_worlds(&config).unwrap());
                 let stats = learner.iterate(0).unwrap();
                 (learner.policy.flat(), learner.value.flat(), stats.steps, stats.kl)
             })

@@ -8,8 +8,8 @@
 
 use super::checkpoint::{Checkpoint, NetState};
 use super::config::RlConfig;
-use super::learner::{IterationStats, Learner, fresh_value};
-use super::setup::{initial_policy, training_worlds};
+use super::learner::{IterationStats, Learner};
+use super::setup::{Start, initial_networks, training_worlds};
 use crate::nn::Activation;
 use navsim::files::write_atomically;
 use serde::Serialize;
@@ -55,8 +55,7 @@ impl Run {
             return Err(format!("{} already holds a run: use --resume", dir.display()).into());
         }
         std::fs::create_dir_all(dir)?;
-        let (policy, init) = initial_policy(&config, init)?;
-        let value = fresh_value(&config);
+        let Start { policy, value, init } = initial_networks(&config, init)?;
         let worlds = training_worlds(&config)?;
         write_atomically(&dir.join("config.json"), serde_json::to_string_pretty(&config)?.as_bytes())?;
         // Empty until the first row, which brings the header (MetricsRow's field names).

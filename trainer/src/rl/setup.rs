@@ -1,8 +1,9 @@
 //! What a run starts from: its initial policy and its training worlds, from its configuration.
 
-use super::checkpoint::{Checkpoint, CheckpointError};
+use super::checkpoint::{Checkpoint, CheckpointError, NetState};
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
+use super::learner::fresh_value;
 use crate::export::{SEED_RL_ACTIONS, import_f32};
 use crate::nn::{Activation, Mlp};
 use crate::params::MlpParams;
@@ -13,11 +14,26 @@ use std::sync::Arc;
 
 type Error = Box<dyn std::error::Error>;
 
-/// The initial policy: He-initialised (the seed's RL from scratch, with its RL action ranges),
-/// or the network of `init`, an exported f32 weights file (`trainer il`) or a checkpoint,
-/// keeping that network's action ranges. The log-std always starts at the configured initial
-/// std: the seed does not save it, so a jump-start resets it (docs/seed-code-facts.md §10.10).
-pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(GaussianPolicy, String), Error> {
+/// A run's starting point: its policy, its value network and where they came from.
+pub struct Start {
+    /// The policy.
+    pub policy: GaussianPolicy,
+    /// The value network.
+    pub value: Mlp,
+    /// "he", or the `init` file and its model name.
+    pub init: String,
+}
+
+/// The starting point: a He-initialised policy (the seed's RL from scratch, with its RL action
+/// ranges), or the network of `init`, an exported f32 weights file (`trainer il`) or a
+/// checkpoint, keeping that network's action ranges. The log-std always starts at the
+/// configured initial std: the seed does not save it, so a jump-start resets it
+/// (docs/seed-code-facts.md §10.10); a refinement stage (`zoo::Refinement`) relies on this to
+/// lower the exploration noise. The value network is fresh ([`fresh_value`]) unless `init` is a
+/// checkpoint whose value network has this run's shape: then it is that one, which already
+/// predicts the returns of that policy, so a stage that continues a run does not start its
+/// critic from nothing.
+pub fn initial_networks(config: &RlConfig, init: Option<&Path>) -> Result<Start, Error> {
     let (observation, hidden) = config.architecture();
     let log_std = config.initial_std.map(f64::ln);
     let Some(path) = init else {
@@ -25,11 +41,19 @@ pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(Gaussia
         sizes.extend(&config.hidden);
         sizes.push(2);
         let net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), hidden, Activation::Tanh);
-        return Ok((GaussianPolicy { net, log_std, actions: SEED_RL_ACTIONS }, "he".into()));
+        let policy = GaussianPolicy { net, log_std, actions: SEED_RL_ACTIONS };
+        return Ok(Start { policy, value: fresh_value(config), init: "he".into() });
     };
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut value = fresh_value(config);
     let (net, actions, name) = match Checkpoint::from_bytes(&bytes) {
-        Ok(c) => (c.policy.to_mlp(Activation::Tanh)?, c.actions, format!("checkpoint {}", path.display())),
+        Ok(c) => {
+            let fresh = NetState::of(&value);
+            if (&c.value.sizes, c.value.relu) == (&fresh.sizes, fresh.relu) {
+                value = c.value.to_mlp(Activation::Linear)?;
+            }
+            (c.policy.to_mlp(Activation::Tanh)?, c.actions, format!("checkpoint {}", path.display()))
+        }
         Err(CheckpointError::NotACheckpoint) => {
             let model = Model::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
             let h = model.header();
@@ -69,10 +93,53 @@ pub fn initial_policy(config: &RlConfig, init: Option<&Path>) -> Result<(Gaussia
         )
         .into());
     }
-    Ok((GaussianPolicy { net, log_std, actions }, name))
+    Ok(Start { policy: GaussianPolicy { net, log_std, actions }, value, init: name })
 }
 
 /// The training worlds of a configuration.
 pub fn training_worlds(config: &RlConfig) -> Result<Arc<Vec<World>>, Error> {
     Ok(Arc::new(config.maps.iter().map(|m| navsim::maps::resolve_world(m)).collect::<Result<Vec<_>, _>>()?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::MlpParams;
+
+    fn config() -> RlConfig {
+        RlConfig { hidden: vec![5, 3], initial_std: [0.1, 0.2], ..RlConfig::default() }
+    }
+
+    #[test]
+    fn a_checkpoint_start_keeps_its_policy_and_value_network_and_restarts_the_std() {
+        let c = config();
+        let sizes = |out: usize| vec![38, 5, 3, out];
+        let policy = Mlp::from_params(&MlpParams::he_init(&sizes(2), 11), Activation::Tanh, Activation::Tanh);
+        let value =
+            Mlp::from_params(&MlpParams::he_init(&sizes(1), 12), Activation::Tanh, Activation::Linear);
+        let checkpoint = Checkpoint {
+            config: RlConfig { initial_std: [0.5, 0.75], ..c.clone() },
+            iteration: 1000,
+            elapsed_seconds: 1.0,
+            policy: NetState::of(&policy),
+            log_std: [-0.7, -0.3],
+            actions: SEED_RL_ACTIONS,
+            value: NetState::of(&value),
+            init: "he".into(),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("checkpoint.bin");
+        checkpoint.save(&path).unwrap();
+        let start = initial_networks(&c, Some(&path)).unwrap();
+        // The checkpoint stores f32 parameters: compare with what it holds.
+        let stored = |n: &Mlp| n.flat().iter().map(|&v| v as f32).collect::<Vec<_>>();
+        assert_eq!(stored(&start.policy.net), stored(&policy));
+        assert_eq!(stored(&start.value), stored(&value));
+        assert_eq!(start.policy.log_std, [0.1f64.ln(), 0.2f64.ln()]);
+        assert!(start.init.contains("checkpoint.bin"), "{}", start.init);
+        // From scratch, the value network is the fresh one, not the checkpoint's.
+        let fresh = initial_networks(&c, None).unwrap();
+        assert_eq!(fresh.value, fresh_value(&c));
+        assert_ne!(stored(&fresh.value), stored(&value));
+    }
 }

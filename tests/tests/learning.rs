@@ -214,9 +214,16 @@ fn a_refined_recipe_continues_its_first_run_with_less_noise_and_resumes() {
     assert_eq!(done, Progress::Finished);
     let second = Checkpoint::load(&dir.join(REFINE_DIR).join(CHECKPOINT)).unwrap();
     assert_eq!(second.iteration, 1);
-    assert_eq!(second.config.initial_std, refine.initial_std);
     assert_eq!(
-        RlConfig { initial_std: first.config.initial_std, ..second.config.clone() },
+        (second.config.initial_std, second.config.cost_limit),
+        (refine.initial_std, refine.cost_limit)
+    );
+    assert_eq!(
+        RlConfig {
+            initial_std: first.config.initial_std,
+            cost_limit: first.config.cost_limit,
+            ..second.config.clone()
+        },
         first.config,
         "every other setting is the first run's"
     );

@@ -43,19 +43,30 @@ pub struct RlStage {
 
 /// A second RL run (beyond the paper; issue 12) that continues the first from its last
 /// checkpoint, policy and value network, with the same settings except a smaller exploration
-/// noise (the Gaussian's std restarts at `initial_std`; `rl::setup::initial_networks`).
+/// noise (the Gaussian's std restarts at `initial_std`; `rl::setup::initial_networks`) and
+/// the cost limit.
 ///
-/// Why: the robot runs the Gaussian's mean, and CPO barely shrinks the std it starts with (the
-/// seed's 0.5 m/s and 0.75 rad/s; the default's entropy moved from -0.98 to -1.04 nats in 1000
-/// iterations). Under that much noise the mean is scored by what its samples do: where two ways
-/// round an obstacle are both good, samples take one or the other and the mean may sit between
-/// them, which is the oscillation in front of doorways and walls that the failure study
-/// (`results/failure-study/`) found in most timeouts. With a small std the episodes the
-/// policy learns from are close to what the deterministic robot does.
+/// Why less noise: the robot runs the Gaussian's mean, and CPO barely changes the std it
+/// starts with (the seed's 0.5 m/s and 0.75 rad/s, 1.86 nats; the default's entropy is
+/// 1.84 nats at iteration 1000). Under that much noise the mean is scored by what its samples
+/// do, and nothing stops it from sitting on a decision boundary where its samples go one way
+/// or the other: there the deterministic robot stands still or chatters, the command
+/// flipping sign every 0.2 s period, which is what the failure study's oscillation timeouts
+/// are (`results/failure-study/`). With a small std the episodes the policy learns from are
+/// close to what the deterministic robot does, standstills included.
+///
+/// Why another cost limit: on the building worlds the first run never reaches the seed's 0.4
+/// (its last 100 iterations: 2.15 discounted stalls per episode), and with less noise its
+/// policy starts near 3; against 0.4 every step is CPO's recovery, pure cost descent that
+/// ignores the reward (case 0 in every one of 50 iterations tried), so the standstills are never
+/// trained away. A limit at the level the first run reached keeps collisions there and lets
+/// the reward count.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Refinement {
     /// Initial std of (v, omega) of the second run.
     pub initial_std: [f64; 2],
+    /// Its cost limit (discounted stalls per episode).
+    pub cost_limit: f64,
     /// Its iterations.
     pub iterations: usize,
 }
@@ -279,7 +290,8 @@ pub const RECIPES: &[Recipe] = &[
         paper: "not in the paper",
     },
     // Beyond the paper (issue 12): the default's recipe, then a refinement with a fifth of
-    // its v noise and a quarter of its omega noise (`Refinement` says why). Its first stage is
+    // its v noise, a quarter of its omega noise and the cost limit at the level the default
+    // reached (`Refinement` says why). Its first stage is
     // c1000+CPO_buildings itself, so a copy of that recipe's folder starts it at the second.
     Recipe {
         name: "c1000+CPO_buildings_refined",
@@ -290,7 +302,7 @@ pub const RECIPES: &[Recipe] = &[
             collision_penalty: 0.0,
             maps: BUILDINGS,
             domain: Domain::REAL_ROBOT,
-            refine: Some(Refinement { initial_std: [0.1, 0.2], iterations: 400 }),
+            refine: Some(Refinement { initial_std: [0.1, 0.2], cost_limit: 2.0, iterations: 400 }),
         }),
         v2r: false,
         paper: "not in the paper",

@@ -179,8 +179,7 @@ fn a_zoo_recipe_trains_end_to_end_and_resumes() {
     let dir = std::env::temp_dir().join(format!("rinav-zoo-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let recipe = find("s10+CPO").unwrap();
-    let budget =
-        Budget { il_steps: 30, iterations: 1, steps_per_iteration: 600, seed: 2, refine_iterations: None };
+    let budget = Budget { il_steps: 30, iterations: 1, steps_per_iteration: 600, seed: 2 };
     recipe.train(&dir, budget, &[], &AtomicBool::new(false)).unwrap();
     let il = std::fs::read(dir.join("il.postcard")).unwrap();
     let first = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
@@ -192,60 +191,5 @@ fn a_zoo_recipe_trains_end_to_end_and_resumes() {
     let second = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
     assert_eq!(policy_core::Model::from_bytes(&second).unwrap().header().provenance.iterations, 2);
     assert_eq!(std::fs::read_to_string(dir.join("rl").join(METRICS)).unwrap().lines().count(), 3);
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// A recipe with a refinement: the second run starts from the first's last checkpoint with
-/// the recipe's smaller std and the first run's other settings, the export is the second
-/// run's policy, and a second call with more refinement iterations resumes it.
-#[test]
-fn a_refined_recipe_continues_its_first_run_with_less_noise_and_resumes() {
-    use trainer::zoo::{Budget, REFINE_DIR, find};
-    let dir = std::env::temp_dir().join(format!("rinav-refine-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    // The first stage, already trained (as when the default's folder is copied in).
-    Run::start(&dir.join("rl"), tiny(1), None).unwrap().train(&AtomicBool::new(false)).unwrap();
-    let first = Checkpoint::load(&dir.join("rl").join(CHECKPOINT)).unwrap();
-    let recipe = find("c1000+CPO_buildings_refined").unwrap();
-    let refine = recipe.rl.unwrap().refine.unwrap();
-    let budget =
-        Budget { il_steps: 1, iterations: 1, steps_per_iteration: 1200, seed: 9, refine_iterations: Some(1) };
-    let done = recipe.train(&dir, budget, &[], &AtomicBool::new(false)).unwrap();
-    assert_eq!(done, Progress::Finished);
-    let second = Checkpoint::load(&dir.join(REFINE_DIR).join(CHECKPOINT)).unwrap();
-    assert_eq!(second.iteration, 1);
-    assert_eq!(
-        (second.config.initial_std, second.config.cost_limit),
-        (refine.initial_std, refine.cost_limit)
-    );
-    assert_eq!(
-        RlConfig {
-            initial_std: first.config.initial_std,
-            cost_limit: first.config.cost_limit,
-            ..second.config.clone()
-        },
-        first.config,
-        "every other setting is the first run's"
-    );
-    assert!(second.init.contains(&dir.join("rl").join(CHECKPOINT).display().to_string()), "{}", second.init);
-    // One iteration moves the log-std by far less than the restart to the recipe's std.
-    for k in 0..2 {
-        let (now, before) = (second.log_std[k], first.log_std[k]);
-        assert!(
-            (now - refine.initial_std[k].ln()).abs() < 0.1 && (now - before).abs() > 0.5,
-            "{now} {before}"
-        );
-    }
-    let exported = std::fs::read(dir.join("policy-f32.postcard")).unwrap();
-    let model = policy_core::Model::from_bytes(&exported).unwrap();
-    assert_eq!(model.header().provenance.model, "c1000+CPO_buildings_refined");
-    let params = trainer::export::import_f32(&model).unwrap();
-    let policy = second.policy.to_mlp(Activation::Tanh).unwrap().to_params();
-    assert_eq!(params, policy, "the export is the refinement's policy");
-    recipe
-        .train(&dir, Budget { refine_iterations: Some(2), ..budget }, &[], &AtomicBool::new(false))
-        .unwrap();
-    assert_eq!(std::fs::read_to_string(dir.join(REFINE_DIR).join(METRICS)).unwrap().lines().count(), 3);
-    assert_eq!(std::fs::read_to_string(dir.join("rl").join(METRICS)).unwrap().lines().count(), 2);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -37,42 +37,7 @@ pub struct RlStage {
     pub maps: &'static [&'static str],
     /// Domain randomisation of the training episodes.
     pub domain: Domain,
-    /// A second RL run after this one, with less exploration noise.
-    pub refine: Option<Refinement>,
 }
-
-/// A second RL run (beyond the paper; issue 12) that continues the first from its last
-/// checkpoint, policy and value network, with the same settings except a smaller exploration
-/// noise (the Gaussian's std restarts at `initial_std`; `rl::setup::initial_networks`) and
-/// the cost limit.
-///
-/// Why less noise: the robot runs the Gaussian's mean, and CPO barely changes the std it
-/// starts with (the seed's 0.5 m/s and 0.75 rad/s, 1.86 nats; the default's entropy is
-/// 1.84 nats at iteration 1000). Under that much noise the mean is scored by what its samples
-/// do, and nothing stops it from sitting on a decision boundary where its samples go one way
-/// or the other: there the deterministic robot stands still or chatters, the command
-/// flipping sign every 0.2 s period, which is what the failure study's oscillation timeouts
-/// are (`results/failure-study/`). With a small std the episodes the policy learns from are
-/// close to what the deterministic robot does, standstills included.
-///
-/// Why another cost limit: on the building worlds the first run never reaches the seed's 0.4
-/// (its last 100 iterations: 2.15 discounted stalls per episode), and with less noise its
-/// policy starts near 3; against 0.4 every step is CPO's recovery, pure cost descent that
-/// ignores the reward (case 0 in every one of 50 iterations tried), so the standstills are never
-/// trained away. A limit at the level the first run reached keeps collisions there and lets
-/// the reward count.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Refinement {
-    /// Initial std of (v, omega) of the second run.
-    pub initial_std: [f64; 2],
-    /// Its cost limit (discounted stalls per episode).
-    pub cost_limit: f64,
-    /// Its iterations.
-    pub iterations: usize,
-}
-
-/// The refinement run's folder inside a recipe's folder.
-pub const REFINE_DIR: &str = "rl-refine";
 
 impl RlStage {
     /// The training maps, short: the list, or its first three and a count.
@@ -110,7 +75,6 @@ const fn cpo(reward: Reward) -> Option<RlStage> {
         collision_penalty: 0.0,
         maps: TM123,
         domain: Domain::OFF,
-        refine: None,
     })
 }
 
@@ -121,7 +85,6 @@ const fn trpo(reward: Reward, penalty: f64, maps: &'static [&'static str]) -> Op
         collision_penalty: penalty,
         maps,
         domain: Domain::OFF,
-        refine: None,
     })
 }
 
@@ -238,7 +201,6 @@ pub const RECIPES: &[Recipe] = &[
             collision_penalty: 0.0,
             maps: &["tm1"],
             domain: Domain::OFF,
-            refine: None,
         }),
         v2r: false,
         paper: "49.5 / 15.5 / 35",
@@ -284,25 +246,6 @@ pub const RECIPES: &[Recipe] = &[
             collision_penalty: 0.0,
             maps: BUILDINGS,
             domain: Domain::REAL_ROBOT,
-            refine: None,
-        }),
-        v2r: false,
-        paper: "not in the paper",
-    },
-    // Beyond the paper (issue 12): the default's recipe, then a refinement with a fifth of
-    // its v noise, a quarter of its omega noise and the cost limit at the level the default
-    // reached (`Refinement` says why). Its first stage is
-    // c1000+CPO_buildings itself, so a copy of that recipe's folder starts it at the second.
-    Recipe {
-        name: "c1000+CPO_buildings_refined",
-        demos: Some("c1000"),
-        rl: Some(RlStage {
-            algorithm: Algorithm::Cpo,
-            reward: Reward::Shortest,
-            collision_penalty: 0.0,
-            maps: BUILDINGS,
-            domain: Domain::REAL_ROBOT,
-            refine: Some(Refinement { initial_std: [0.1, 0.2], cost_limit: 2.0, iterations: 400 }),
         }),
         v2r: false,
         paper: "not in the paper",
@@ -325,8 +268,6 @@ pub struct Budget {
     pub steps_per_iteration: usize,
     /// Seed of every stage.
     pub seed: u64,
-    /// Iterations of the refinement run, for recipes that have one (None: the recipe's).
-    pub refine_iterations: Option<usize>,
 }
 
 impl Default for Budget {
@@ -337,7 +278,6 @@ impl Default for Budget {
             iterations: rl.iterations,
             steps_per_iteration: rl.steps_per_iteration,
             seed: rl.seed,
-            refine_iterations: None,
         }
     }
 }
@@ -435,18 +375,6 @@ impl Recipe {
         if let stopped @ Progress::Stopped { .. } = run.train(stop)? {
             return Ok(stopped);
         }
-        let run_dir = match stage.refine {
-            Some(refine) => {
-                let refine_dir = dir.join(REFINE_DIR);
-                if let stopped @ Progress::Stopped { .. } =
-                    refine_stage(&run_dir, &refine_dir, refine, budget, stop)?
-                {
-                    return Ok(stopped);
-                }
-                refine_dir
-            }
-            None => run_dir,
-        };
         let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
         let file =
             export_checkpoint(&checkpoint, NumericKind::F32, self.name, &crate::export::current_commit())?;
@@ -454,33 +382,6 @@ impl Recipe {
         eprintln!("{}: wrote {}", self.name, out.display());
         Ok(Progress::Finished)
     }
-}
-
-/// Runs (or resumes) the refinement in `refine_dir` from the finished first run in `first_dir`.
-fn refine_stage(
-    first_dir: &Path,
-    refine_dir: &Path,
-    refine: Refinement,
-    budget: Budget,
-    stop: &AtomicBool,
-) -> Result<Progress, Box<dyn std::error::Error>> {
-    let iterations = budget.refine_iterations.unwrap_or(refine.iterations);
-    let mut run = if refine_dir.join(CHECKPOINT).exists() {
-        let mut run = Run::resume(refine_dir)?;
-        run.learner.config.iterations = run.learner.config.iterations.max(iterations);
-        run
-    } else {
-        let first = first_dir.join(CHECKPOINT);
-        let config =
-            RlConfig { initial_std: refine.initial_std, iterations, ..Checkpoint::load(&first)?.config };
-        eprintln!(
-            "refinement: {iterations} iterations from {} with std {:?}",
-            first.display(),
-            refine.initial_std
-        );
-        Run::start(refine_dir, config, Some(&first))?
-    };
-    run.train(stop)
 }
 
 /// An `il.postcard` left by an earlier run is reused only if it was made by the same recipe
@@ -556,7 +457,6 @@ mod tests {
             "V2R_1.0",
             "c1000_V2R+CPO_V2R",
             "c1000+CPO_buildings",
-            "c1000+CPO_buildings_refined",
         ];
         assert_eq!(RECIPES.len(), names.len());
         for name in names {

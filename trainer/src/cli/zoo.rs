@@ -30,9 +30,6 @@ pub struct ZooArgs {
     /// Seed of every stage.
     #[arg(long, default_value_t = Budget::default().seed)]
     pub seed: u64,
-    /// Iterations of the refinement run, for a recipe that has one [default: the recipe's].
-    #[arg(long)]
-    pub refine_iterations: Option<usize>,
     /// Change an RL setting (a field of the run's config.json, e.g. max_kl=0.01); repeatable.
     /// A resumed run keeps the settings it started with.
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = Setting::parse)]
@@ -70,7 +67,6 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
         iterations: args.iterations,
         steps_per_iteration: args.steps_per_iteration,
         seed: args.seed,
-        refine_iterations: args.refine_iterations,
     };
     // Ctrl-C or SIGTERM: RL checkpoints after its current iteration; the same command resumes.
     let stop = crate::stop::on_signals()?;

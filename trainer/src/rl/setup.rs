@@ -28,11 +28,11 @@ pub struct Start {
 /// ranges), or the network of `init`, an exported f32 weights file (`trainer il`) or a
 /// checkpoint, keeping that network's action ranges. The log-std always starts at the
 /// configured initial std: the seed does not save it, so a jump-start resets it
-/// (docs/seed-code-facts.md §10.10); a refinement stage (`zoo::Refinement`) relies on this to
-/// lower the exploration noise. The value network is fresh ([`fresh_value`]) unless `init` is a
-/// checkpoint whose value network has this run's shape: then it is that one, which already
-/// predicts the returns of that policy, so a stage that continues a run does not start its
-/// critic from nothing.
+/// (docs/seed-code-facts.md §10.10). The value network is fresh ([`fresh_value`]) unless
+/// `init` is a checkpoint whose value network has this run's shape: then it is that one,
+/// which already predicts the returns of that policy, so a run that continues another (with
+/// `trainer rl --init CHECKPOINT --set initial_std=...`, say) does not start its critic from
+/// nothing.
 pub fn initial_networks(config: &RlConfig, init: Option<&Path>) -> Result<Start, Error> {
     let (observation, hidden) = config.architecture();
     let log_std = config.initial_std.map(f64::ln);

@@ -76,13 +76,7 @@ pub struct SweepBudget {
 impl SweepBudget {
     /// The zoo budget of a task of seed `seed`.
     pub fn for_seed(self, seed: u64) -> Budget {
-        Budget {
-            il_steps: self.il_steps,
-            iterations: self.iterations,
-            steps_per_iteration: self.steps,
-            seed,
-            refine_iterations: None,
-        }
+        Budget { il_steps: self.il_steps, iterations: self.iterations, steps_per_iteration: self.steps, seed }
     }
 }
 

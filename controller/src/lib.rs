@@ -9,9 +9,12 @@
 //!   so that the base never runs on a stale command. A corrupted packet is dropped by its
 //!   checksum and answered with nothing; the base then times out on its own.
 //! - [`Controller::tick`] runs the policy every [`PERIOD_MS`]: the goal (odometry frame)
-//!   becomes the relative target, the policy gives (v, omega), clamped to the Kobuki's limits
-//!   and converted to (speed, radius) as `DiffDrive::velocityCommands` does. Within
+//!   becomes the relative target and the policy gives (v, omega); its [`layers`] (the two
+//!   below, with the Kobuki's speed limits between them) make the command, converted to
+//!   (speed, radius) as `DiffDrive::velocityCommands` does. Within
 //!   [`robot::GOAL_TOLERANCE`] of the goal the command is a stop.
+//! - The deadlock [`escape`], on by default, adds noise to the command while the policy's
+//!   recent commands net no motion (standing still or chattering in front of an obstacle).
 //! - The laser [`safety`] field, on by default, then limits (v, omega) so that the robot can
 //!   stop before any return of the whole scan along its arc.
 //! - The [`supervisor`] always wins: while any stop holds, the command sent is (0, 0).
@@ -21,13 +24,17 @@
 
 #[cfg(feature = "can")]
 pub mod can;
+pub mod escape;
+pub mod layers;
 pub mod safety;
 pub mod supervisor;
 
+use escape::{EscapeConfig, EscapeConfigError};
 use kobuki_protocol::{
     self as kobuki, BaseControl, Command, Event as KobukiEvent, Feedback, Odometry, PacketFinder, Pose2D,
     Resync,
 };
+use layers::Layers;
 use policy_core::mlp::{DEFAULT_WIDTH, Workspace};
 use policy_core::obs::Target;
 use policy_core::policy::{Action, Policy};
@@ -39,9 +46,6 @@ use supervisor::{Hazards, Stops, Supervisor};
 pub use policy_core::robot::PERIOD_MS;
 /// Distance to the goal below which the robot stops, m: the training success radius.
 const GOAL_TOLERANCE_M: f32 = robot::GOAL_TOLERANCE as f32;
-/// The largest commanded speeds, m/s and rad/s: the Kobuki's rated speeds.
-const MAX_LINEAR: f32 = robot::MAX_LINEAR as f32;
-const MAX_ANGULAR: f32 = robot::MAX_ANGULAR as f32;
 /// Beams the policy reads.
 const BEAMS: usize = scip::BEAMS;
 
@@ -77,6 +81,8 @@ pub struct Cycle {
     pub state: State,
     /// The policy's action, if it ran.
     pub action: Option<Action>,
+    /// Whether the deadlock escape added noise to it.
+    pub escaping: bool,
     /// What the safety field made of it, when the field is on and the policy ran.
     pub safety: Option<Limited>,
     /// The command that will be sent (a stop unless driving).
@@ -106,6 +112,8 @@ pub struct Counters {
     pub policy_errors: u32,
     /// Cycles in which the safety field slowed the policy's command.
     pub safety_interventions: u32,
+    /// Cycles in which the deadlock escape added noise to the policy's command.
+    pub escapes: u32,
 }
 
 /// The command that starts the laser: `MD` over steps 0..1079, every scan, until `QT`.
@@ -132,7 +140,7 @@ pub fn laser_start_every(interval: u8, out: &mut [u8]) -> Result<usize, scip::Co
 pub struct Controller<'p, const WIDTH: usize = DEFAULT_WIDTH> {
     policy: Policy<'p>,
     workspace: Workspace<WIDTH>,
-    safety_field: Option<SafetyConfig>,
+    layers: Layers,
     supervisor: Supervisor,
     odometry: Odometry,
     finder: PacketFinder,
@@ -147,13 +155,13 @@ pub struct Controller<'p, const WIDTH: usize = DEFAULT_WIDTH> {
 }
 
 impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
-    /// A controller at rest, with no goal, with the Kobuki's safety field
-    /// ([`SafetyConfig::KOBUKI`]).
+    /// A controller at rest, with no goal, with the Kobuki's deadlock escape
+    /// ([`EscapeConfig::KOBUKI`]) and safety field ([`SafetyConfig::KOBUKI`]).
     pub fn new(policy: Policy<'p>) -> Self {
         Controller {
             policy,
             workspace: Workspace::new(),
-            safety_field: Some(SafetyConfig::KOBUKI),
+            layers: Layers::kobuki(),
             supervisor: Supervisor::default(),
             odometry: Odometry::new(),
             // Re-scanning the dropped bytes recovers packets that a corrupted length byte
@@ -172,12 +180,20 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
 
     /// Sets the safety field's parameters, or turns it off (`None`).
     pub fn set_safety_field(&mut self, field: Option<SafetyConfig>) {
-        self.safety_field = field;
+        self.layers.set_safety_field(field);
     }
 
-    /// Sets (or clears) the goal, in the odometry frame, metres.
+    /// Sets the deadlock escape's parameters, or turns it off (`None`); parameters that
+    /// cannot be used are refused and the escape stays as it was.
+    pub fn set_escape(&mut self, escape: Option<EscapeConfig>) -> Result<(), EscapeConfigError> {
+        self.layers.set_escape(escape)
+    }
+
+    /// Sets (or clears) the goal, in the odometry frame, metres. A new goal starts the
+    /// deadlock escape's history and noise over.
     pub fn set_goal(&mut self, goal: Option<[f32; 2]>) {
         self.goal = goal.filter(|g| g.iter().all(|v| v.is_finite()));
+        self.layers.reset();
     }
 
     /// The odometry pose.
@@ -282,6 +298,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         let distance = relative.map(|t| libm::hypotf(t.x, t.y));
         let mut action = None;
         let mut safety = None;
+        let mut escaping = false;
         self.command = BaseControl::STOP;
         self.state = match (relative, distance) {
             (None, _) => State::Idle,
@@ -289,18 +306,16 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             _ if stops.any() => State::SafetyStop,
             (Some(target), _) => match self.policy.step(&self.scan, target, &mut self.workspace) {
                 Ok((a, _report)) => {
-                    let mut v = a.v.clamp(-MAX_LINEAR, MAX_LINEAR);
-                    let mut omega = a.omega.clamp(-MAX_ANGULAR, MAX_ANGULAR);
-                    if let Some(field) = &self.safety_field {
-                        let limited = safety::limit(field, &self.scan, v, omega);
-                        if limited.intervened {
-                            self.counters.safety_interventions =
-                                self.counters.safety_interventions.saturating_add(1);
-                        }
-                        (v, omega) = (limited.v, limited.omega);
-                        safety = Some(limited);
+                    let layered = self.layers.apply(&self.scan, a.v, a.omega);
+                    if layered.escaping {
+                        self.counters.escapes = self.counters.escapes.saturating_add(1);
                     }
-                    self.command = kobuki::velocity_commands(f64::from(v), f64::from(omega));
+                    if layered.limited() {
+                        self.counters.safety_interventions =
+                            self.counters.safety_interventions.saturating_add(1);
+                    }
+                    (escaping, safety) = (layered.escaping, layered.safety);
+                    self.command = kobuki::velocity_commands(f64::from(layered.v), f64::from(layered.omega));
                     action = Some(a);
                     State::Driving
                 }
@@ -316,6 +331,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         Some(Cycle {
             state: self.state,
             action,
+            escaping,
             safety,
             command: self.safe_command(now_ms),
             stops,

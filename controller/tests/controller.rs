@@ -14,12 +14,17 @@ use policy_core::weights::{
 /// A 38-2-2 f32 network whose outputs are constants: v = 0.5 m/s, omega = 0 (all weights 0,
 /// output biases atanh(0) for both, with ranges v in [0, 1], omega in [-1, 1]).
 fn constant_policy() -> Vec<u8> {
+    constant_policy_from(0.0)
+}
+
+/// The same network with v in [`v_lo`, 1]: v = (v_lo + 1) / 2.
+fn constant_policy_from(v_lo: f32) -> Vec<u8> {
     let header = Header {
         numeric: NumericKind::F32,
         layer_sizes: [38u16, 2, 2].into_iter().collect(),
         hidden_activation: Activation::Tanh,
         observation: ObsConfig::PAPER,
-        actions: [ActionRange { lo: 0.0, hi: 1.0 }, ActionRange { lo: -1.0, hi: 1.0 }],
+        actions: [ActionRange { lo: v_lo, hi: 1.0 }, ActionRange { lo: -1.0, hi: 1.0 }],
         input_scale: 1.0,
         provenance: Provenance {
             model: "constant",
@@ -144,4 +149,36 @@ fn stale_inputs_and_goal_reached_stop_the_base() {
     bad[8] ^= 0x40;
     assert_eq!(c.on_kobuki_bytes(&bad, 420, &mut out), 0);
     assert!(c.counters().dropped_base_bytes > 0);
+}
+
+#[test]
+fn a_policy_that_stands_still_gets_the_deadlock_escape_after_two_seconds() {
+    // v = 0, omega = 0 every period, with the goal 3 m ahead: stuck.
+    let weights = constant_policy_from(-1.0);
+    let mut out = [0u8; 256];
+    for escape_on in [true, false] {
+        let mut c: Controller<'_> = Controller::new(Policy::from_bytes(&weights).unwrap());
+        if !escape_on {
+            c.set_escape(None).unwrap();
+        }
+        c.set_goal(Some([3.0, 0.0]));
+        let mut escaping = Vec::new();
+        for k in 0..15u64 {
+            let now = k * PERIOD_MS;
+            c.on_laser_bytes(&scan_message(), now);
+            c.on_kobuki_bytes(&feedback(now as u16, 0, (0, 0)), now, &mut out);
+            let cycle = c.tick(now).unwrap();
+            assert_eq!(cycle.state, State::Driving, "period {k}");
+            escaping.push(cycle.escaping);
+            // Without noise the command is a stop; with it, something else.
+            assert_eq!(cycle.command == BaseControl::STOP, !cycle.escaping, "period {k}");
+        }
+        // Ten periods (2 s) of commands netting nothing, then the escape.
+        let expected: Vec<bool> = (0..15).map(|k| escape_on && k >= 10).collect();
+        assert_eq!(escaping, expected);
+        assert_eq!(c.counters().escapes, if escape_on { 5 } else { 0 });
+    }
+    let mut c: Controller<'_> = Controller::new(Policy::from_bytes(&weights).unwrap());
+    let bad = controller::escape::EscapeConfig { window: 0, ..controller::escape::EscapeConfig::KOBUKI };
+    assert!(c.set_escape(Some(bad)).is_err());
 }

@@ -9,6 +9,7 @@
 //! zero command and the laser `QT`, so the robot is never left driving.
 
 use crate::serial::Serial;
+use controller::escape::{EscapeConfig, EscapeConfigError};
 use controller::safety::SafetyConfig;
 use controller::{Controller, Counters, Cycle, State, laser_start};
 use kobuki_protocol::{BaseControl, Command, Pose2D};
@@ -36,16 +37,20 @@ pub struct DriveOptions {
     pub silence_limit: Duration,
     /// The controller's laser safety field, or `None` to drive without it.
     pub safety_field: Option<SafetyConfig>,
+    /// The controller's deadlock escape, or `None` to drive without it.
+    pub escape: Option<EscapeConfig>,
 }
 
 impl DriveOptions {
-    /// The evaluation's 5-minute limit, 2 s of silence at most, the Kobuki's safety field.
+    /// The evaluation's 5-minute limit, 2 s of silence at most, the Kobuki's safety field and
+    /// deadlock escape.
     pub fn to(goal: [f32; 2]) -> Self {
         DriveOptions {
             goal,
             time_limit: Duration::from_secs(300),
             silence_limit: Duration::from_secs(2),
             safety_field: Some(SafetyConfig::KOBUKI),
+            escape: Some(EscapeConfig::KOBUKI),
         }
     }
 }
@@ -85,6 +90,8 @@ pub enum DriveError {
         /// Bytes received from it in all.
         bytes_received: usize,
     },
+    /// The deadlock escape's parameters cannot be used.
+    Escape(EscapeConfigError),
 }
 
 impl fmt::Display for DriveError {
@@ -99,6 +106,7 @@ impl fmt::Display for DriveError {
                 path.display(),
                 silent_for.as_secs_f64()
             ),
+            DriveError::Escape(e) => write!(f, "{e}"),
         }
     }
 }
@@ -108,6 +116,7 @@ impl std::error::Error for DriveError {
         match self {
             DriveError::Io { source, .. } => Some(source),
             DriveError::Silent { .. } => None,
+            DriveError::Escape(e) => Some(e),
         }
     }
 }
@@ -183,6 +192,7 @@ fn run(
 ) -> Result<DriveSummary, DriveError> {
     let mut controller: Controller<'_> = Controller::new(policy);
     controller.set_safety_field(options.safety_field);
+    controller.set_escape(options.escape).map_err(DriveError::Escape)?;
     controller.set_goal(Some(options.goal));
     // QT first: a laser left streaming by an earlier run would refuse a second MD.
     let mut command = [0u8; 32];

@@ -1,6 +1,7 @@
 //! `firmware-sim`: command-line front end.
 
 use clap::{Parser, Subcommand};
+use controller::escape::EscapeConfig;
 use controller::safety::SafetyConfig;
 use firmware_sim::serial::{KOBUKI_BAUD, Serial};
 use firmware_sim::sil::link::Faults;
@@ -90,6 +91,9 @@ enum Command {
         /// firmware).
         #[arg(long)]
         no_safety_field: bool,
+        /// Run the controller without its deadlock escape (on by default, as in the firmware).
+        #[arg(long)]
+        no_escape: bool,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -187,6 +191,9 @@ enum Command {
         /// Drive without the laser safety field (on by default, as in the firmware).
         #[arg(long)]
         no_safety_field: bool,
+        /// Drive without the deadlock escape (on by default, as in the firmware).
+        #[arg(long)]
+        no_escape: bool,
         /// Print a JSON summary at the end.
         #[arg(long)]
         json: bool,
@@ -263,7 +270,7 @@ fn print_status(status: &drive::Status, terminal: bool) {
     .filter_map(|(on, name)| on.then_some(name))
     .collect();
     let line = format!(
-        "{:7.1} s  {:?}  to goal {distance}  v {v:+.2} m/s  w {w:+.2} rad/s  pose ({:+.2}, {:+.2}, {:+.0} deg)  stops: {}  field slowed {}",
+        "{:7.1} s  {:?}  to goal {distance}  v {v:+.2} m/s  w {w:+.2} rad/s  pose ({:+.2}, {:+.2}, {:+.0} deg)  stops: {}  field slowed {}  escapes {}",
         status.elapsed_s,
         c.state,
         status.pose.x,
@@ -271,6 +278,7 @@ fn print_status(status: &drive::Status, terminal: bool) {
         status.pose.heading.to_degrees(),
         if held.is_empty() { "none".to_string() } else { held.join(", ") },
         status.counters.safety_interventions,
+        status.counters.escapes,
     );
     if terminal {
         eprint!("\r{line}\x1b[K");
@@ -437,7 +445,18 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        Command::Run { policy, maps, episodes, faults, seed, link, budget_ms, no_safety_field, json } => {
+        Command::Run {
+            policy,
+            maps,
+            episodes,
+            faults,
+            seed,
+            link,
+            budget_ms,
+            no_safety_field,
+            no_escape,
+            json,
+        } => {
             let file = WeightsFile::read(&policy)?;
             let faults = Faults::parse(&faults)?;
             let link = match link {
@@ -445,7 +464,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 Link::Pty => LinkKind::Pty,
             };
             let safety_field = (!no_safety_field).then_some(SafetyConfig::KOBUKI);
-            let config = SilConfig { faults, seed, link, safety_field };
+            let escape = (!no_escape).then_some(EscapeConfig::KOBUKI);
+            let config = SilConfig { faults, seed, link, safety_field, escape };
             let r = report::run(&file.policy()?, &maps, episodes, config)?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);
@@ -465,9 +485,10 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     t.cycles, t.p50_ms, t.p99_ms, t.max_ms, t.deadline_misses
                 );
                 println!(
-                    "safety stops {}, safety-field interventions {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
+                    "safety stops {}, safety-field interventions {}, escape cycles {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
                     r.safety_stops,
                     r.safety_interventions,
+                    r.escapes,
                     r.unsafe_episodes,
                     r.corrupted_bytes,
                     r.dropped_bytes,
@@ -555,7 +576,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 return Err("the board image is over its flash or RAM budget".into());
             }
         }
-        Command::Drive { kobuki, laser, policy, goal, time_limit, no_safety_field, json } => {
+        Command::Drive { kobuki, laser, policy, goal, time_limit, no_safety_field, no_escape, json } => {
             let file = WeightsFile::read(&policy)?;
             let policy = file.policy()?;
             let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
@@ -563,6 +584,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let options = drive::DriveOptions {
                 time_limit,
                 safety_field: (!no_safety_field).then_some(SafetyConfig::KOBUKI),
+                escape: (!no_escape).then_some(EscapeConfig::KOBUKI),
                 ..drive::DriveOptions::to(goal)
             };
             let mut kobuki = Serial::open(&kobuki, KOBUKI_BAUD)?;
@@ -589,6 +611,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         "cycles": c.cycles,
                         "safety_stops": c.safety_stops,
                         "safety_interventions": c.safety_interventions,
+                        "escapes": c.escapes,
                         "policy_errors": c.policy_errors,
                         "feedback_packets": c.feedback_packets,
                         "dropped_base_bytes": c.dropped_base_bytes,

@@ -1,7 +1,7 @@
 //! A policy's rollout on a start/target pair, as the evaluation runs it: the deterministic
-//! action (the mean) through `policy-core` exactly as on the robot, optionally through a
-//! limit on the whole scan (the firmware controller's laser safety field, which the callers
-//! wire in: navsim builds no firmware crate), until the episode ends. Here, beside the
+//! action (the mean) through `policy-core` exactly as on the robot, optionally through the
+//! firmware controller's layers on the whole scan (its deadlock escape and laser safety
+//! field, which the callers wire in: navsim builds no firmware crate), until the episode ends. Here, beside the
 //! simulator, so that the learning side (`trainer eval`, `trainer study`) and the firmware
 //! harness (`firmware-sim hil`) score episodes with one loop.
 
@@ -23,6 +23,8 @@ pub struct EpisodeRun {
     pub commands: Vec<(f64, f64)>,
     /// Steps in which the safety field changed the policy's command.
     pub interventions: usize,
+    /// Steps in which the deadlock escape added noise to it.
+    pub escapes: usize,
 }
 
 impl EpisodeRun {
@@ -43,40 +45,58 @@ impl EpisodeRun {
     }
 }
 
-/// A limit on the policy's command, given the whole scan: `(scan, v, omega)` in, the command
-/// sent and whether it was changed out.
-pub type CommandLimit<'a> = &'a dyn Fn(&[f32], f32, f32) -> (f32, f32, bool);
+/// What the controller's layers sent for one of the policy's commands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sent {
+    /// Linear speed, m/s.
+    pub v: f32,
+    /// Angular speed, rad/s.
+    pub omega: f32,
+    /// Whether the safety field changed the command.
+    pub limited: bool,
+    /// Whether the deadlock escape added noise to it.
+    pub escaped: bool,
+}
+
+/// The firmware controller's layers between the policy and the base, for one episode:
+/// `(scan, v, omega)` in (the whole scan), what is sent out. Stateful, since the deadlock
+/// escape remembers the commands it sent.
+pub type CommandLayers<'a> = &'a mut dyn FnMut(&[f32], f32, f32) -> Sent;
 
 /// Runs the policy (deterministic action: the mean) from a pair until the episode ends,
-/// through `limit` when given (as the firmware's controller runs its safety field, on the whole
-/// scan).
+/// through `layers` when given (as the firmware's controller runs its deadlock escape and
+/// safety field, on the whole scan).
 pub fn run_policy(
     policy: &Policy<'_>,
     env: &mut Env,
     pair: Pair,
-    limit: Option<CommandLimit<'_>>,
+    mut layers: Option<CommandLayers<'_>>,
 ) -> EpisodeRun {
     env.reset_to(env.world_index(), pair.start, pair.target);
     let mut ws = DefaultWorkspace::new();
-    let (mut poses, mut commands, mut interventions) = (vec![pair.start], Vec::new(), 0);
+    let (mut poses, mut commands) = (vec![pair.start], Vec::new());
+    let (mut interventions, mut escapes) = (0, 0);
     loop {
         let target = env.relative_target();
-        let (mut v, mut w) = match policy.step(env.scan(), target, &mut ws) {
-            Ok((a, _)) => (a.v, a.omega),
+        let (v, w) = match policy.step(env.scan(), target, &mut ws) {
+            Ok((a, _)) => match layers.as_mut() {
+                Some(layers) => {
+                    let sent = layers(env.last_scan(), a.v, a.omega);
+                    interventions += usize::from(sent.limited);
+                    escapes += usize::from(sent.escaped);
+                    (sent.v, sent.omega)
+                }
+                None => (a.v, a.omega),
+            },
             // The firmware stops on an error; the simulated robot does the same.
             Err(_) => (0.0, 0.0),
         };
-        if let Some(limit) = limit {
-            let changed;
-            (v, w, changed) = limit(env.last_scan(), v, w);
-            interventions += usize::from(changed);
-        }
         let (v, w) = (f64::from(v), f64::from(w));
         let t = env.step(v, w);
         commands.push((v, w));
         poses.push(env.pose());
         if let Some(outcome) = t.outcome {
-            return EpisodeRun { outcome, poses, commands, interventions };
+            return EpisodeRun { outcome, poses, commands, interventions, escapes };
         }
     }
 }

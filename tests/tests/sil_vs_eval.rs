@@ -3,6 +3,7 @@
 //! same pairs. The policy is the laser-blind homing baseline, which succeeds on some pairs and
 //! crashes on others, so that agreement is not trivial.
 
+use controller::escape::EscapeConfig;
 use firmware_sim::sil::run::{SilConfig, run_episode};
 use navsim::maps::resolve_map;
 use navsim::pairs;
@@ -20,17 +21,26 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
     let path = format!("{}/../maps/pairs/simple.jsonl", env!("CARGO_MANIFEST_DIR"));
     let pairs = &pairs::read(std::path::Path::new(&path)).unwrap()[..40];
 
-    // Without the safety field, and with it on both sides (the firmware's default).
-    let field = trainer::eval::safety_field_for(&EpisodeConfig::evaluation().laser);
-    for (safety_field, name) in [(None, "without"), (Some(field), "with")] {
+    // Without the controller's layers, and with the safety field and the deadlock escape
+    // (the firmware's default), the same on both sides.
+    let laser = EpisodeConfig::evaluation().laser;
+    let field = trainer::eval::safety_field_for(&laser);
+    let cases =
+        [(false, false, "without the layers"), (false, true, "with the field"), (true, true, "with both")];
+    for (escape, safety, name) in cases {
+        let layers = trainer::eval::layers_for(&laser, escape, safety).unwrap();
         let eval = evaluate_map(
             &policy,
             World::new(map.name.clone(), map.grid.clone()),
             pairs,
             EpisodeConfig::evaluation(),
-            safety_field.as_ref(),
+            layers.as_ref(),
         );
-        let config = SilConfig { safety_field, ..SilConfig::default() };
+        let config = SilConfig {
+            safety_field: safety.then_some(field),
+            escape: escape.then_some(EscapeConfig::KOBUKI),
+            ..SilConfig::default()
+        };
         let sil: Vec<_> = pairs.iter().map(|&p| run_episode(&policy, &world, p, config).unwrap()).collect();
         let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();
         let (e, s) = (
@@ -38,12 +48,12 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
             sil.iter().filter(|s| s.outcome == navsim::sim::env::Outcome::Success).count(),
         );
         println!(
-            "{name} the safety field: trainer eval success {:.3} crash {:.3}, SIL success {:.3}, same outcome on {same} of 40 pairs",
+            "{name}: trainer eval success {:.3} crash {:.3}, SIL success {:.3}, same outcome on {same} of 40 pairs",
             e.success,
             e.crash,
             s as f64 / 40.0
         );
-        if safety_field.is_none() {
+        if !safety {
             assert!(e.success > 0.1 && e.crash > 0.1, "a non-trivial baseline: {e:?}");
         }
         // Binomial noise at n = 40 is about 0.075 in a fraction; allow two of it.

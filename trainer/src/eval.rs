@@ -7,10 +7,12 @@
 //! at most).
 
 use crate::expert::Expert;
+use controller::escape::{EscapeConfig, EscapeConfigError};
+use controller::layers::Layers;
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
-use navsim::rollout::{CommandLimit, EpisodeRun, run_policy};
+use navsim::rollout::{EpisodeRun, Sent, run_policy};
 use navsim::sim::LaserSpec;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::robot::PERIOD;
@@ -39,6 +41,10 @@ pub struct EvalResult {
     /// evaluated without it).
     #[serde(default)]
     pub safety_interventions: usize,
+    /// Control steps in which the deadlock escape added noise to it (0 when evaluated
+    /// without it).
+    #[serde(default)]
+    pub escapes: usize,
 }
 
 /// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`, and `"families": {"NAME":
@@ -70,6 +76,8 @@ pub struct Evaluated {
     pub trace: EpisodeTrace,
     /// Steps in which the safety field changed the command.
     pub interventions: usize,
+    /// Steps in which the deadlock escape added noise to it.
+    pub escapes: usize,
 }
 
 /// The controller's laser safety field for the simulated laser `laser`: the Kobuki's field
@@ -82,15 +90,37 @@ pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
     )
 }
 
-/// [`run_policy`] through the controller's safety field `field` when given.
-pub fn run_through_field(
+/// The firmware controller's layers for `trainer eval --escape --safety-field`: the Kobuki's
+/// deadlock escape when `escape`, its safety field for the simulated laser `laser` when
+/// `safety_field`. `None` when both are off: the policy alone.
+pub fn layers_for(
+    laser: &LaserSpec,
+    escape: bool,
+    safety_field: bool,
+) -> Result<Option<Layers>, EscapeConfigError> {
+    if !(escape || safety_field) {
+        return Ok(None);
+    }
+    Layers::new(escape.then_some(EscapeConfig::KOBUKI), safety_field.then(|| safety_field_for(laser)))
+        .map(Some)
+}
+
+/// [`run_policy`] through the controller's `layers` when given, started afresh for the
+/// episode (so every episode is deterministic on its own).
+pub fn run_through_controller(
     policy: &Policy<'_>,
     env: &mut Env,
     pair: Pair,
-    field: Option<&SafetyConfig>,
+    layers: Option<&Layers>,
 ) -> EpisodeRun {
-    let limit = |scan: &[f32], v, w| field.map_or((v, w, false), |f| f.limit_command(scan, v, w));
-    run_policy(policy, env, pair, field.map(|_| &limit as CommandLimit<'_>))
+    let Some(layers) = layers else { return run_policy(policy, env, pair, None) };
+    let mut layers = layers.clone();
+    layers.reset();
+    let mut send = |scan: &[f32], v, omega| {
+        let layered = layers.apply(scan, v, omega);
+        Sent { v: layered.v, omega: layered.omega, limited: layered.limited(), escaped: layered.escaping }
+    };
+    run_policy(policy, env, pair, Some(&mut send))
 }
 
 /// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios),
@@ -100,7 +130,7 @@ pub fn evaluate_map(
     world: World,
     pairs: &[Pair],
     config: EpisodeConfig,
-    safety_field: Option<&SafetyConfig>,
+    layers: Option<&Layers>,
 ) -> Vec<Evaluated> {
     let worlds = Arc::new(vec![world]);
     let mut env = Env::new(worlds.clone(), config, 0);
@@ -109,7 +139,7 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let run = run_through_field(policy, &mut env, pair, safety_field);
+            let run = run_through_controller(policy, &mut env, pair, layers);
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});
@@ -121,6 +151,7 @@ pub fn evaluate_map(
                 expert: expert_measure,
                 trace: run.trace(pair),
                 interventions: run.interventions,
+                escapes: run.escapes,
             }
         })
         .collect()
@@ -146,5 +177,6 @@ pub fn summarise(episodes: &[Evaluated]) -> EvalResult {
         lambda_d: mean(|r| r.0),
         lambda_t: mean(|r| r.1),
         safety_interventions: episodes.iter().map(|e| e.interventions).sum(),
+        escapes: episodes.iter().map(|e| e.escapes).sum(),
     }
 }

@@ -16,7 +16,7 @@
 //! turn command changing sign at least 10 times (stuck, hesitating between two ways), and
 //! `wandering` otherwise (it kept moving and never got there).
 
-use controller::safety::SafetyConfig;
+use controller::layers::Layers;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::maps::generate::family_of;
 use navsim::pairs::Pair;
@@ -192,13 +192,13 @@ pub struct Study {
     pub examples: BTreeMap<Failure, Example>,
 }
 
-/// Runs `policy` on every map's pairs under `config` (through `safety_field` when given) and
-/// classifies each failure.
+/// Runs `policy` on every map's pairs under `config` (through the controller's `layers` when
+/// given) and classifies each failure.
 pub fn study(
     policy: &Policy<'_>,
     maps: Vec<(String, World, Vec<Pair>)>,
     config: EpisodeConfig,
-    safety_field: Option<&SafetyConfig>,
+    layers: Option<&Layers>,
 ) -> Study {
     let mut out = Study::default();
     for (name, world, pairs) in maps {
@@ -208,7 +208,7 @@ pub fn study(
         *out.episodes.entry(family.clone()).or_default() += pairs.len();
         let counts = out.failures.entry(family).or_default();
         for pair in pairs {
-            let run = crate::eval::run_through_field(policy, &mut env, pair, safety_field);
+            let run = crate::eval::run_through_controller(policy, &mut env, pair, layers);
             let Some(failure) = classify(&worlds[0], &run) else { continue };
             *counts.entry(failure).or_default() += 1;
             out.examples
@@ -274,6 +274,7 @@ mod tests {
             poses: vec![[0.5, 0.5, 0.0], pose],
             commands: vec![command],
             interventions: 0,
+            escapes: 0,
         }
     }
 
@@ -306,6 +307,7 @@ mod tests {
             poses: (0..=150).map(|k| [1.0 + 0.01 * (k % 2) as f64, 1.0, 0.0]).collect(),
             commands: (0..150).map(|k| (0.0, if k % 2 == 0 { 0.5 } else { -0.5 })).collect(),
             interventions: 0,
+            escapes: 0,
         };
         assert_eq!(classify(&w, &stuck), Some(Failure::Oscillating));
         let moving = EpisodeRun {

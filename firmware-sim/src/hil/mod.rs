@@ -16,10 +16,12 @@ use crate::cortex_m::{CortexM, CortexMError, err, sizes};
 use crate::sil::realtime::{Devices, OutputFaults};
 use crate::sil::report::{MapResult, shares};
 use controller::can::ClockSource;
+use controller::layers::Layers;
 use controller::safety::SafetyConfig;
 use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
 use navsim::maps::resolve_map;
 use navsim::pairs::{self, Pair};
+use navsim::rollout::Sent;
 use navsim::sim::env::{EVALUATION_TIMEOUT, Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
 use policy_core::Policy;
@@ -166,7 +168,8 @@ pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf
     Ok(image_in(&folder))
 }
 
-/// `trainer eval --safety-field` on one pair: its episode loop, `navsim::rollout`.
+/// `trainer eval --safety-field --escape` on one pair (the board's controller runs both): its
+/// episode loop, `navsim::rollout`, through the controller's own layers.
 fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
     let config = EpisodeConfig::evaluation();
     // `trainer eval`'s field (`trainer::eval::safety_field_for`), built the same way here:
@@ -177,9 +180,14 @@ fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
         laser.angle_increment as f32,
         laser.forward_offset as f32,
     );
+    let mut layers = Layers::kobuki();
+    layers.set_safety_field(Some(field));
     let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    let limit = |scan: &[f32], v, w| field.limit_command(scan, v, w);
-    navsim::rollout::run_policy(policy, &mut env, pair, Some(&limit)).outcome
+    let mut send = |scan: &[f32], v, omega| {
+        let layered = layers.apply(scan, v, omega);
+        Sent { v: layered.v, omega: layered.omega, limited: layered.limited(), escaped: layered.escaping }
+    };
+    navsim::rollout::run_policy(policy, &mut env, pair, Some(&mut send)).outcome
 }
 
 fn percentile(sorted: &[u64], p: f64) -> u64 {

@@ -6,6 +6,7 @@ use super::hokuyo::VirtualHokuyo;
 use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
+use controller::escape::EscapeConfig;
 use controller::safety::SafetyConfig;
 use controller::{Controller, PERIOD_MS, State, laser_start};
 use kobuki_protocol::{Event, PacketFinder, Resync, SubPayloads};
@@ -43,6 +44,8 @@ pub struct SilConfig {
     pub link: LinkKind,
     /// The controller's laser safety field (on by default, as in the firmware), or `None`.
     pub safety_field: Option<SafetyConfig>,
+    /// The controller's deadlock escape (on by default, as in the firmware), or `None`.
+    pub escape: Option<EscapeConfig>,
 }
 
 impl Default for SilConfig {
@@ -52,6 +55,7 @@ impl Default for SilConfig {
             seed: 0,
             link: LinkKind::default(),
             safety_field: Some(SafetyConfig::KOBUKI),
+            escape: Some(EscapeConfig::KOBUKI),
         }
     }
 }
@@ -69,6 +73,8 @@ pub struct SilEpisode {
     pub safety_stops: u32,
     /// Cycles in which the safety field slowed the policy's command.
     pub safety_interventions: u32,
+    /// Cycles in which the deadlock escape added noise to the command.
+    pub escapes: u32,
     /// Base bytes the controller's packet finder dropped.
     pub dropped_base_bytes: u32,
     /// Scans the controller's decoder rejected.
@@ -120,7 +126,8 @@ fn through(pty: &mut Option<PtyPair>, up: bool, buffer: &mut Vec<u8>) -> io::Res
     }
 }
 
-/// Runs one episode from `pair` on `world`. Fails only when a pseudo-terminal fails.
+/// Runs one episode from `pair` on `world`. Fails only when a pseudo-terminal fails or
+/// `config.escape` cannot be used.
 pub fn run_episode(
     policy: &Policy<'_>,
     world: &World,
@@ -130,6 +137,7 @@ pub fn run_episode(
     let caster = world.caster();
     let mut controller: Controller<'_> = Controller::new(policy.clone());
     controller.set_safety_field(config.safety_field);
+    controller.set_escape(config.escape).map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
     let mut base = VirtualKobuki::new(pair.start);
     let mut laser = VirtualHokuyo::default();
     let link = |k: u64| Link::new(config.faults, config.seed.wrapping_mul(4).wrapping_add(k));
@@ -152,6 +160,7 @@ pub fn run_episode(
         cycle_times_us: Vec::new(),
         safety_stops: 0,
         safety_interventions: 0,
+        escapes: 0,
         dropped_base_bytes: 0,
         rejected_scans: 0,
         path: vec![[sx, sy]],
@@ -223,6 +232,7 @@ pub fn run_episode(
     episode.cycles = counters.cycles;
     episode.safety_stops = counters.safety_stops;
     episode.safety_interventions = counters.safety_interventions;
+    episode.escapes = counters.escapes;
     episode.dropped_base_bytes = counters.dropped_base_bytes;
     episode.rejected_scans = counters.rejected_scans;
     episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats]

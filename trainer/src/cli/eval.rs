@@ -48,6 +48,12 @@ pub struct EvalArgs {
     /// so that the robot can stop before any return of the whole 270 deg scan.
     #[arg(long)]
     pub safety_field: bool,
+    /// Run the policy through the firmware controller's deadlock escape
+    /// (`controller::escape`, the Kobuki's parameters): while 2 s of commands net under 5 cm
+    /// and 0.2 rad, noise is added to the next 2 s of them. Seeded: the evaluation stays
+    /// deterministic.
+    #[arg(long)]
+    pub escape: bool,
     /// The laser: the UTM-30LX (0.25 deg between beams, 30 m), or the seed's Stage ranger
     /// (270/1079 deg, 60 m).
     #[arg(long, value_enum, default_value = "utm30lx")]
@@ -128,9 +134,9 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         // Name the map as it was given (a file's path), whatever went wrong with its pairs.
         let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
         let config = args.episode_config();
-        let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
+        let layers = crate::eval::layers_for(&config.laser, args.escape, args.safety_field)?;
         let episodes =
-            evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, field.as_ref());
+            evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, layers.as_ref());
         report.maps.insert(name.clone(), summarise(&episodes));
         let family = families.entry(family_of(name)).or_default();
         family.0 += 1;

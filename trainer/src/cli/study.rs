@@ -25,6 +25,9 @@ pub struct StudyArgs {
     /// Through the firmware controller's laser safety field (as `trainer eval --safety-field`).
     #[arg(long)]
     pub safety_field: bool,
+    /// Through the firmware controller's deadlock escape (as `trainer eval --escape`).
+    #[arg(long)]
+    pub escape: bool,
     /// Output folder: study.json, study.md, and for each class met CLASS.png (its first
     /// example drawn on its map) and CLASS.jsonl (that episode).
     #[arg(long, short)]
@@ -43,8 +46,8 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         maps.push((name, world, pairs));
     }
     let config = EpisodeConfig::evaluation();
-    let field = args.safety_field.then(|| crate::eval::safety_field_for(&config.laser));
-    let result = study(&policy, maps, config, field.as_ref());
+    let layers = crate::eval::layers_for(&config.laser, args.escape, args.safety_field)?;
+    let result = study(&policy, maps, config, layers.as_ref());
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let write = |name: &str, bytes: &[u8]| {
         let path = args.out.join(name);

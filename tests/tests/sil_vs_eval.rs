@@ -28,7 +28,8 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
     let cases =
         [(false, false, "without the layers"), (false, true, "with the field"), (true, true, "with both")];
     for (escape, safety, name) in cases {
-        let layers = trainer::eval::layers_for(&laser, escape, safety).unwrap();
+        let escape_config = escape.then_some(EscapeConfig::KOBUKI);
+        let layers = trainer::eval::layers_for(&laser, escape_config, safety).unwrap();
         let eval = evaluate_map(
             &policy,
             World::new(map.name.clone(), map.grid.clone()),
@@ -38,7 +39,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
         );
         let config = SilConfig {
             safety_field: safety.then_some(field),
-            escape: escape.then_some(EscapeConfig::KOBUKI),
+            escape: escape_config,
             ..SilConfig::default()
         };
         let sil: Vec<_> = pairs.iter().map(|&p| run_episode(&policy, &world, p, config).unwrap()).collect();

@@ -90,19 +90,18 @@ pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
     )
 }
 
-/// The firmware controller's layers for `trainer eval --escape --safety-field`: the Kobuki's
-/// deadlock escape when `escape`, its safety field for the simulated laser `laser` when
+/// The firmware controller's layers for `trainer eval --escape --safety-field`: the deadlock
+/// escape `escape` when given, the Kobuki's safety field for the simulated laser `laser` when
 /// `safety_field`. `None` when both are off: the policy alone.
 pub fn layers_for(
     laser: &LaserSpec,
-    escape: bool,
+    escape: Option<EscapeConfig>,
     safety_field: bool,
 ) -> Result<Option<Layers>, EscapeConfigError> {
-    if !(escape || safety_field) {
+    if escape.is_none() && !safety_field {
         return Ok(None);
     }
-    Layers::new(escape.then_some(EscapeConfig::KOBUKI), safety_field.then(|| safety_field_for(laser)))
-        .map(Some)
+    Layers::new(escape, safety_field.then(|| safety_field_for(laser))).map(Some)
 }
 
 /// [`run_policy`] through the controller's `layers` when given, started afresh for the

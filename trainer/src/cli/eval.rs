@@ -3,6 +3,7 @@
 use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
+use controller::escape::EscapeConfig;
 use navsim::maps::episodes::to_json_lines;
 use navsim::maps::generate::family_of;
 use navsim::maps::resolve_world;
@@ -54,10 +55,25 @@ pub struct EvalArgs {
     /// deterministic.
     #[arg(long)]
     pub escape: bool,
+    /// The escape's noise stds of v (m/s) and omega (rad/s), instead of the Kobuki's 0.1,0.2.
+    #[arg(long, value_parser = parse_std_pair, requires = "escape", value_name = "V,OMEGA")]
+    pub escape_std: Option<[f32; 2]>,
     /// The laser: the UTM-30LX (0.25 deg between beams, 30 m), or the seed's Stage ranger
     /// (270/1079 deg, 60 m).
     #[arg(long, value_enum, default_value = "utm30lx")]
     pub laser: LaserArg,
+}
+
+/// `V,OMEGA`: two standard deviations, finite and not negative.
+fn parse_std_pair(text: &str) -> Result<[f32; 2], String> {
+    let numbers: Vec<f32> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f32>().map_err(|e| format!("{t:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match numbers[..] {
+        [v, omega] if [v, omega].iter().all(|s| s.is_finite() && *s >= 0.0) => Ok([v, omega]),
+        _ => Err(format!("{text:?}: give two stds, finite and not negative, as V,OMEGA")),
+    }
 }
 
 /// `--integrator`.
@@ -79,6 +95,12 @@ pub enum LaserArg {
 }
 
 impl EvalArgs {
+    /// The deadlock escape these flags ask for.
+    fn escape_config(&self) -> Option<EscapeConfig> {
+        let noise_std = self.escape_std.unwrap_or(EscapeConfig::KOBUKI.noise_std);
+        self.escape.then_some(EscapeConfig { noise_std, ..EscapeConfig::KOBUKI })
+    }
+
     /// The episode rules these flags ask for.
     fn episode_config(&self) -> EpisodeConfig {
         EpisodeConfig {
@@ -134,7 +156,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         // Name the map as it was given (a file's path), whatever went wrong with its pairs.
         let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
         let config = args.episode_config();
-        let layers = crate::eval::layers_for(&config.laser, args.escape, args.safety_field)?;
+        let layers = crate::eval::layers_for(&config.laser, args.escape_config(), args.safety_field)?;
         let episodes =
             evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, layers.as_ref());
         report.maps.insert(name.clone(), summarise(&episodes));
@@ -172,4 +194,29 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: EvalArgs,
+    }
+
+    #[test]
+    fn the_escape_is_off_unless_asked_and_its_std_needs_it() {
+        let parse = |extra: &[&str]| Cli::try_parse_from([&["eval", "--policy", "p"], extra].concat());
+        assert_eq!(parse(&[]).unwrap().args.escape_config(), None);
+        assert_eq!(parse(&["--escape"]).unwrap().args.escape_config(), Some(EscapeConfig::KOBUKI));
+        let tuned = parse(&["--escape", "--escape-std", "0.05,0.1"]).unwrap().args.escape_config().unwrap();
+        assert_eq!(tuned, EscapeConfig { noise_std: [0.05, 0.1], ..EscapeConfig::KOBUKI });
+        assert!(parse(&["--escape-std", "0.05,0.1"]).is_err(), "without --escape");
+        for bad in ["0.05", "0.05,0.1,0.2", "-0.1,0.2", "0.1,NaN", "a,b"] {
+            assert!(parse(&["--escape", "--escape-std", bad]).is_err(), "{bad}");
+        }
+    }
 }

@@ -46,7 +46,11 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         maps.push((name, world, pairs));
     }
     let config = EpisodeConfig::evaluation();
-    let layers = crate::eval::layers_for(&config.laser, args.escape, args.safety_field)?;
+    let layers = crate::eval::layers_for(
+        &config.laser,
+        args.escape.then_some(controller::escape::EscapeConfig::KOBUKI),
+        args.safety_field,
+    )?;
     let result = study(&policy, maps, config, layers.as_ref());
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let write = |name: &str, bytes: &[u8]| {

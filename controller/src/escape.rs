@@ -9,9 +9,11 @@
 //! (the failure study's oscillation timeouts, `results/failure-study/`). The policy never
 //! learnt to leave such a state because in training its actions were sampled, and the noise
 //! took it out. This layer gives that noise back, only where it is missing: it watches the
-//! commands it passes on, and when the distance and the angle they command over the last
-//! [`EscapeConfig::window`] periods both net to almost nothing, it adds zero-mean Gaussian
-//! noise to the next [`EscapeConfig::duration`] commands.
+//! commands the controller sends (after the safety field, so that a robot the field holds in
+//! front of an obstacle while the policy pushes on is caught too), and when the distance and
+//! the angle they command over the last [`EscapeConfig::window`] periods both net to almost
+//! nothing, it adds zero-mean Gaussian noise to the next [`EscapeConfig::duration`] policy
+//! commands.
 //!
 //! Everything is deterministic: the noise comes from a SplitMix64 stream (Steele, Lea and
 //! Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014; the constants of
@@ -196,30 +198,37 @@ impl Escape {
     }
 
     /// The command to pass on for the policy's (v, omega): with noise while an escape runs
-    /// (one starts when the last `window` commands passed on were stuck), unchanged otherwise.
-    /// Non-finite input is passed on unchanged and not recorded: the caller stops on it.
-    pub fn apply(&mut self, v: f32, omega: f32) -> Escaped {
+    /// (one starts when the last `window` commands [recorded](Escape::record) were stuck),
+    /// unchanged otherwise. Non-finite input is passed on unchanged: the caller stops on it.
+    pub fn perturb(&mut self, v: f32, omega: f32) -> Escaped {
         if !(v.is_finite() && omega.is_finite()) {
             return Escaped { v, omega, escaping: false };
         }
         if self.remaining == 0 && self.stuck() {
             self.remaining = self.config.duration;
         }
-        let escaping = self.remaining > 0;
-        let (v, omega) = if escaping {
-            self.remaining = self.remaining.saturating_sub(1);
-            let [zv, zw] = self.noise.normal_pair();
-            (v + self.config.noise_std[0] * zv, omega + self.config.noise_std[1] * zw)
-        } else {
-            (v, omega)
-        };
+        if self.remaining == 0 {
+            return Escaped { v, omega, escaping: false };
+        }
+        self.remaining = self.remaining.saturating_sub(1);
+        let [zv, zw] = self.noise.normal_pair();
+        let [sv, sw] = self.config.noise_std;
+        Escaped { v: v + sv * zv, omega: omega + sw * zw, escaping: true }
+    }
+
+    /// Records the command sent this period, after every later layer: a robot that the
+    /// safety field holds in front of an obstacle while the policy pushes on is stuck too.
+    /// A non-finite command is not recorded.
+    pub fn record(&mut self, v: f32, omega: f32) {
+        if !(v.is_finite() && omega.is_finite()) {
+            return;
+        }
         // Indexing that cannot panic: `next` < `window` <= MAX_WINDOW by construction.
         if let Some(slot) = self.history.get_mut(self.next) {
             *slot = [v, omega];
         }
         self.next = if self.next + 1 >= self.config.window { 0 } else { self.next + 1 };
         self.filled = (self.filled + 1).min(self.config.window);
-        Escaped { v, omega, escaping }
     }
 }
 
@@ -229,6 +238,13 @@ mod tests {
 
     fn escape() -> Escape {
         Escape::new(EscapeConfig::KOBUKI).unwrap()
+    }
+
+    /// One period with nothing after the escape: what it passes on is what is sent.
+    fn apply(e: &mut Escape, v: f32, omega: f32) -> Escaped {
+        let out = e.perturb(v, omega);
+        e.record(out.v, out.omega);
+        out
     }
 
     #[test]
@@ -273,13 +289,13 @@ mod tests {
             let mut e = escape();
             for k in 0..10 {
                 let [v, w] = if k % 2 == 0 { a } else { b };
-                assert_eq!(e.apply(v, w), Escaped { v, omega: w, escaping: false }, "period {k}");
+                assert_eq!(apply(&mut e, v, w), Escaped { v, omega: w, escaping: false }, "period {k}");
             }
             // The 10 commands net 0 m and 0 rad: the next 10 are perturbed.
             let mut perturbed = 0;
             for k in 10..20 {
                 let [v, w] = if k % 2 == 0 { a } else { b };
-                let out = e.apply(v, w);
+                let out = apply(&mut e, v, w);
                 assert!(out.escaping, "period {k}");
                 perturbed += usize::from(out.v != v || out.omega != w);
             }
@@ -294,27 +310,31 @@ mod tests {
         for [v, w] in [[0.3f32, 0.0f32], [0.0, 0.2], [0.03, 0.0], [-0.1, 0.5], [0.0, -1.0]] {
             let mut e = escape();
             for k in 0..100 {
-                assert_eq!(e.apply(v, w), Escaped { v, omega: w, escaping: false }, "{v} {w} period {k}");
+                assert_eq!(
+                    apply(&mut e, v, w),
+                    Escaped { v, omega: w, escaping: false },
+                    "{v} {w} period {k}"
+                );
             }
         }
         // Just below both thresholds: 0.024 m/s nets 0.048 m, 0.09 rad/s nets 0.18 rad.
         let mut e = escape();
         for _ in 0..10 {
-            e.apply(0.024, 0.09);
+            apply(&mut e, 0.024, 0.09);
         }
-        assert!(e.apply(0.024, 0.09).escaping);
+        assert!(apply(&mut e, 0.024, 0.09).escaping);
     }
 
     #[test]
     fn noise_has_the_configured_std_and_none_with_zero_std() {
         let mut e = Escape::new(EscapeConfig { duration: 1_000_000, ..EscapeConfig::KOBUKI }).unwrap();
         for _ in 0..10 {
-            e.apply(0.0, 0.0);
+            apply(&mut e, 0.0, 0.0);
         }
         let n = 20_000;
         let mut squares = [0.0f64; 2];
         for _ in 0..n {
-            let out = e.apply(0.0, 0.0);
+            let out = apply(&mut e, 0.0, 0.0);
             assert!(out.escaping);
             squares[0] += f64::from(out.v).powi(2);
             squares[1] += f64::from(out.omega).powi(2);
@@ -323,7 +343,7 @@ mod tests {
         assert!((std[0] - 0.1).abs() < 0.003 && (std[1] - 0.2).abs() < 0.006, "{std:?}");
         let mut quiet = Escape::new(EscapeConfig { noise_std: [0.0; 2], ..EscapeConfig::KOBUKI }).unwrap();
         for _ in 0..30 {
-            let out = quiet.apply(0.0, 0.0);
+            let out = apply(&mut quiet, 0.0, 0.0);
             assert_eq!((out.v, out.omega), (0.0, 0.0));
         }
     }
@@ -331,18 +351,18 @@ mod tests {
     #[test]
     fn reset_forgets_the_history_and_repeats_the_noise() {
         let mut e = escape();
-        let run = |e: &mut Escape| -> [Escaped; 20] { core::array::from_fn(|_| e.apply(0.0, 0.0)) };
+        let run = |e: &mut Escape| -> [Escaped; 20] { core::array::from_fn(|_| apply(e, 0.0, 0.0)) };
         let first = run(&mut e);
         e.reset();
         assert_eq!(run(&mut e), first);
         // Half a stuck window, a reset, half again: no escape, the window starts over.
         let mut e = escape();
         for _ in 0..9 {
-            e.apply(0.0, 0.0);
+            apply(&mut e, 0.0, 0.0);
         }
         e.reset();
         for _ in 0..9 {
-            assert!(!e.apply(0.0, 0.0).escaping);
+            assert!(!apply(&mut e, 0.0, 0.0).escaping);
         }
     }
 
@@ -367,11 +387,12 @@ mod tests {
         }
         let mut e = escape();
         for _ in 0..10 {
-            e.apply(0.0, 0.0);
+            apply(&mut e, 0.0, 0.0);
         }
-        // NaN is passed on for the caller to stop on, and does not use up the escape.
-        let out = e.apply(f32::NAN, 0.0);
+        // NaN is passed on for the caller to stop on, not recorded, and does not use up the
+        // escape.
+        let out = apply(&mut e, f32::NAN, 0.0);
         assert!(out.v.is_nan() && !out.escaping);
-        assert!(e.apply(0.0, 0.0).escaping);
+        assert!(apply(&mut e, 0.0, 0.0).escaping);
     }
 }

@@ -82,17 +82,21 @@ impl Layers {
     pub fn apply(&mut self, scan: &[f32], v: f32, omega: f32) -> Layered {
         let (mut v, mut omega, mut escaping) = (v, omega, false);
         if let Some(escape) = &mut self.escape {
-            let escaped = escape.apply(v, omega);
+            let escaped = escape.perturb(v, omega);
             (v, omega, escaping) = (escaped.v, escaped.omega, escaped.escaping);
         }
         let (v, omega) = (v.clamp(-MAX_LINEAR, MAX_LINEAR), omega.clamp(-MAX_ANGULAR, MAX_ANGULAR));
-        match &self.safety_field {
+        let layered = match &self.safety_field {
             Some(field) => {
                 let limited = safety::limit(field, scan, v, omega);
                 Layered { v: limited.v, omega: limited.omega, escaping, safety: Some(limited) }
             }
             None => Layered { v, omega, escaping, safety: None },
+        };
+        if let Some(escape) = &mut self.escape {
+            escape.record(layered.v, layered.omega);
         }
+        layered
     }
 }
 
@@ -100,16 +104,20 @@ impl Layers {
 mod tests {
     use super::*;
 
-    /// A clear 1080-beam scan but for a wall 0.5 m ahead across the frontal beams.
-    fn wall_ahead() -> [f32; 1080] {
+    /// A clear 1080-beam scan but for a wall `d` m ahead of the laser across the frontal beams.
+    fn wall_at(d: f32) -> [f32; 1080] {
         let mut scan = [30.0f32; 1080];
         for (k, r) in scan.iter_mut().enumerate() {
             let angle = -0.75 * core::f32::consts::PI + k as f32 * core::f32::consts::PI / 720.0;
             if libm::cosf(angle) > 0.1 {
-                *r = 0.5 / libm::cosf(angle);
+                *r = d / libm::cosf(angle);
             }
         }
         scan
+    }
+
+    fn wall_ahead() -> [f32; 1080] {
+        wall_at(0.5)
     }
 
     #[test]
@@ -140,6 +148,18 @@ mod tests {
             assert!(out.v <= 0.5356 + 1e-3, "{out:?}");
         }
         assert!(escaped > 100 && limited > 10, "{escaped} {limited}");
+    }
+
+    #[test]
+    fn a_robot_the_field_holds_while_the_policy_pushes_on_gets_the_escape() {
+        // The wall 0.1 m ahead of the laser: the footprint's front is 0.023 m from it, inside
+        // the 0.05 m margin, so the field allows no speed at all, and the policy's 0.3 m/s
+        // straight on becomes a stop. The escape sees the stops it sent, not the 0.3 m/s asked.
+        let scan = wall_at(0.1);
+        let mut layers = Layers::kobuki();
+        let out: [Layered; 11] = core::array::from_fn(|_| layers.apply(&scan, 0.3, 0.0));
+        assert!(out[..10].iter().all(|o| (o.v, o.omega, o.escaping) == (0.0, 0.0, false)), "{out:?}");
+        assert!(out[10].escaping && out[10].limited());
     }
 
     #[test]

@@ -70,12 +70,6 @@ impl SafetyConfig {
         SafetyConfig { first_beam, increment, laser_offset, ..self }
     }
 
-    /// [`limit`] as (v, omega, whether it changed them): the form a simulator's rollout takes.
-    pub fn limit_command(&self, scan: &[f32], v: f32, omega: f32) -> (f32, f32, bool) {
-        let limited = limit(self, scan, v, omega);
-        (limited.v, limited.omega, limited.intervened)
-    }
-
     /// The distance needed to stop from speed `v` (>= 0), m.
     pub fn stopping_distance(&self, v: f32) -> f32 {
         v * self.reaction_time + v * v / (2.0 * self.deceleration) + self.margin

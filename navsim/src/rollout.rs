@@ -1,9 +1,9 @@
 //! A policy's rollout on a start/target pair, as the evaluation runs it: the deterministic
 //! action (the mean) through `policy-core` exactly as on the robot, optionally through the
 //! firmware controller's layers on the whole scan (its deadlock escape and laser safety
-//! field, which the callers wire in: navsim builds no firmware crate), until the episode ends. Here, beside the
-//! simulator, so that the learning side (`trainer eval`, `trainer study`) and the firmware
-//! harness (`firmware-sim hil`) score episodes with one loop.
+//! field, which the callers wire in: navsim builds no firmware crate), until the episode
+//! ends. Here, beside the simulator, so that the learning side (`trainer eval`, `trainer
+//! study`) and the firmware harness (`firmware-sim hil`) score episodes with one loop.
 
 use crate::maps::episodes::EpisodeTrace;
 use crate::pairs::Pair;

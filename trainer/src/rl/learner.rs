@@ -9,8 +9,7 @@ use super::gaussian::GaussianPolicy;
 use super::rollout::{Rollout, collect};
 use super::value::{self, Regression, ValueFitConfig, every_kth_column};
 use crate::batch::BatchError;
-use crate::nn::{Activation, Mlp};
-use crate::params::MlpParams;
+use crate::nn::Mlp;
 use nalgebra::DMatrix;
 use navsim::rng::stream_seed;
 use navsim::sim::env::EpisodeConfig;
@@ -107,16 +106,6 @@ pub struct Learner {
     /// The reward value function.
     pub value: Mlp,
     worlds: Arc<Vec<World>>,
-}
-
-/// A fresh value network (the seed never jump-starts it: `Critic(..., filename=None)`).
-pub fn fresh_value(config: &RlConfig) -> Mlp {
-    let (observation, hidden) = config.architecture();
-    let mut sizes = vec![observation.observation_len()];
-    sizes.extend(&config.hidden);
-    sizes.push(1);
-    // A seed of its own, so the value net does not mirror the policy's first layers.
-    Mlp::from_params(&MlpParams::he_init(&sizes, config.seed ^ 0x005E_ED0F_C417), hidden, Activation::Linear)
 }
 
 impl Learner {

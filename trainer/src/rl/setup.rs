@@ -3,7 +3,6 @@
 use super::checkpoint::{Checkpoint, CheckpointError, NetState};
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
-use super::learner::fresh_value;
 use crate::export::{SEED_RL_ACTIONS, import_f32};
 use crate::nn::{Activation, Mlp};
 use crate::params::MlpParams;
@@ -22,6 +21,16 @@ pub struct Start {
     pub value: Mlp,
     /// "he", or the `init` file and its model name.
     pub init: String,
+}
+
+/// A fresh value network (the seed never jump-starts it: `Critic(..., filename=None)`).
+pub fn fresh_value(config: &RlConfig) -> Mlp {
+    let (observation, hidden) = config.architecture();
+    let mut sizes = vec![observation.observation_len()];
+    sizes.extend(&config.hidden);
+    sizes.push(1);
+    // A seed of its own, so the value net does not mirror the policy's first layers.
+    Mlp::from_params(&MlpParams::he_init(&sizes, config.seed ^ 0x005E_ED0F_C417), hidden, Activation::Linear)
 }
 
 /// The starting point: a He-initialised policy (the seed's RL from scratch, with its RL action

@@ -8,7 +8,8 @@
 //! - [`maps`]: map_server files, the built-in rooms, procedural families, rendering;
 //! - [`pairs`]: the fixed start/target pairs every model is evaluated on;
 //! - [`rollout`]: a policy driven through an episode on a pair, as the evaluation scores it;
-//! - [`files`]: the atomic file writer every tool's output goes through.
+//! - [`files`]: the atomic file writer every tool's output goes through;
+//! - [`stats`]: the percentiles the tools report.
 
 pub mod files;
 pub mod maps;
@@ -16,3 +17,4 @@ pub mod pairs;
 pub mod rng;
 pub mod rollout;
 pub mod sim;
+pub mod stats;

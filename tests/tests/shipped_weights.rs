@@ -116,7 +116,7 @@ fn three_sigma(rates: &[f64], per_map: usize) -> (f64, f64) {
 #[test]
 fn the_default_policy_navigates_the_test_maps_as_its_evaluation_record_says() {
     use navsim::sim::env::EpisodeConfig;
-    use trainer::eval::{evaluate_map, summarise};
+    use trainer::eval::{Driver, evaluate_map, summarise};
     const PAIRS: usize = 20;
     let record: serde_json::Value =
         serde_json::from_slice(&std::fs::read(DEFAULT_EVALUATION).unwrap()).unwrap();
@@ -131,7 +131,12 @@ fn the_default_policy_navigates_the_test_maps_as_its_evaluation_record_says() {
         for map in maps {
             let world = navsim::maps::resolve_world(map).unwrap();
             let pairs = navsim::pairs::evaluation_set(map, &world).unwrap();
-            episodes.extend(evaluate_map(&policy, world, &pairs[..PAIRS], EpisodeConfig::evaluation(), None));
+            episodes.extend(evaluate_map(
+                Driver::Policy { policy: &policy, layers: None },
+                world,
+                &pairs[..PAIRS],
+                EpisodeConfig::evaluation(),
+            ));
         }
         let r = summarise(&episodes);
         println!("{name}: success {:.2}, timeout {:.2}, crash {:.2}", r.success, r.timeout, r.crash);

@@ -10,7 +10,7 @@ use navsim::pairs;
 use navsim::sim::env::EpisodeConfig;
 use navsim::sim::world::World;
 use policy_core::Policy;
-use trainer::eval::{evaluate_map, summarise};
+use trainer::eval::{Driver, evaluate_map, summarise};
 
 #[test]
 fn sil_and_trainer_eval_agree_on_the_same_pairs() {
@@ -31,11 +31,10 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
         let escape_config = escape.then_some(EscapeConfig::KOBUKI);
         let layers = trainer::eval::layers_for(&laser, escape_config, safety).unwrap();
         let eval = evaluate_map(
-            &policy,
+            Driver::Policy { policy: &policy, layers: layers.as_ref() },
             World::new(map.name.clone(), map.grid.clone()),
             pairs,
             EpisodeConfig::evaluation(),
-            layers.as_ref(),
         );
         let config = SilConfig {
             safety_field: safety.then_some(field),

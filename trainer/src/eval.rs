@@ -4,8 +4,10 @@
 //!
 //! Policies are exported weights files, run through `policy-core` (f32 or int8) exactly as on
 //! the robot; the episode rules are the evaluation ones (a crash ends the episode, 5 minutes
-//! at most).
+//! at most). The classical map-less baseline ([`crate::baseline`]) is scored by the same
+//! loop on the same pairs, so that every table can hold its row.
 
+use crate::baseline::{self, Checked};
 use crate::expert::Expert;
 use controller::escape::{EscapeConfig, EscapeConfigError};
 use controller::layers::Layers;
@@ -45,6 +47,16 @@ pub struct EvalResult {
     /// without it).
     #[serde(default)]
     pub escapes: usize,
+    /// Recovery behaviours started (the baseline's; 0 for a policy).
+    #[serde(default)]
+    pub recoveries: usize,
+    /// Time spent rotating in recoveries, s.
+    #[serde(default)]
+    pub recovery_seconds: f64,
+    /// Episodes whose goal the planner gave up on (the baseline after its last recovery);
+    /// they end as timeouts.
+    #[serde(default)]
+    pub aborted: usize,
 }
 
 /// The `--json` report: `{"overall": R, "maps": {"NAME": R, ...}}`, and `"families": {"NAME":
@@ -78,6 +90,39 @@ pub struct Evaluated {
     pub interventions: usize,
     /// Steps in which the deadlock escape added noise to it.
     pub escapes: usize,
+    /// What the baseline stack did (zero for a policy).
+    pub baseline: baseline::MoveBaseCounts,
+}
+
+/// What drives the robot in an evaluation.
+#[derive(Clone, Copy, Debug)]
+pub enum Driver<'a> {
+    /// A weights file's policy (its mean action), through the controller's layers when
+    /// given.
+    Policy {
+        /// The policy.
+        policy: &'a Policy<'a>,
+        /// The layers between it and the base.
+        layers: Option<&'a Layers>,
+    },
+    /// The classical map-less baseline with these parameters.
+    MoveBase(&'a Checked),
+}
+
+impl Driver<'_> {
+    /// Runs the episode of `pair` on `env` to its end; the baseline's counts are zero for a
+    /// policy.
+    pub fn run(self, env: &mut Env, pair: Pair) -> (EpisodeRun, baseline::MoveBaseCounts) {
+        match self {
+            Driver::Policy { policy, layers } => {
+                (run_through_controller(policy, env, pair, layers), Default::default())
+            }
+            Driver::MoveBase(params) => {
+                let episode = baseline::run_move_base(params, env, pair);
+                (episode.run, episode.counts)
+            }
+        }
+    }
 }
 
 /// The controller's laser safety field for the simulated laser `laser`: the Kobuki's field
@@ -122,14 +167,13 @@ pub fn run_through_controller(
     run_policy(policy, env, pair, Some(&mut send))
 }
 
-/// Evaluates `policy` on `pairs` of `world` (with the expert on each pair for the ratios),
+/// Evaluates `driver` on `pairs` of `world` (with the expert on each pair for the ratios),
 /// under `config` (normally [`EpisodeConfig::evaluation`]).
 pub fn evaluate_map(
-    policy: &Policy<'_>,
+    driver: Driver<'_>,
     world: World,
     pairs: &[Pair],
     config: EpisodeConfig,
-    layers: Option<&Layers>,
 ) -> Vec<Evaluated> {
     let worlds = Arc::new(vec![world]);
     let mut env = Env::new(worlds.clone(), config, 0);
@@ -138,7 +182,7 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let run = run_through_controller(policy, &mut env, pair, layers);
+            let (run, baseline) = driver.run(&mut env, pair);
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});
@@ -151,6 +195,7 @@ pub fn evaluate_map(
                 trace: run.trace(pair),
                 interventions: run.interventions,
                 escapes: run.escapes,
+                baseline,
             }
         })
         .collect()
@@ -177,5 +222,8 @@ pub fn summarise(episodes: &[Evaluated]) -> EvalResult {
         lambda_t: mean(|r| r.1),
         safety_interventions: episodes.iter().map(|e| e.interventions).sum(),
         escapes: episodes.iter().map(|e| e.escapes).sum(),
+        recoveries: episodes.iter().map(|e| e.baseline.recoveries).sum(),
+        recovery_seconds: episodes.iter().map(|e| e.baseline.recovery_steps as f64 * PERIOD).sum(),
+        aborted: episodes.iter().filter(|e| e.baseline.aborted).count(),
     }
 }

@@ -11,8 +11,11 @@
 //! - [`params`], [`export`]: host-side network parameters and their export to weights files
 //!   through `policy-core`'s encoder and quantiser;
 //! - [`plot`]: PNG training curves and evaluation bars (the paper's Fig. 4 and Fig. 6);
+//! - [`baseline`]: the classical map-less stack (move_base with a rolling costmap, navfn,
+//!   DWA and its recoveries) that every evaluation table compares with;
 //! - [`bench`]: simulator and learning speed.
 
+pub mod baseline;
 pub mod batch;
 pub mod bench;
 pub mod cli;

@@ -5,7 +5,7 @@
 //! iterations each RL run needs to reach CPO123's final training success (the paper's
 //! sample-efficiency claim, Sec. V-B and Fig. 4).
 
-use crate::eval::{EvalResult, evaluate_map, summarise};
+use crate::eval::{Driver, EvalResult, evaluate_map, summarise};
 use crate::plot::{DEFAULT_WINDOW, MetricsRow, curves, read_metrics, rolling_mean};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
@@ -88,7 +88,12 @@ pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalRes
         let world = World::new(map.name, map.grid);
         let pairs = pairs::evaluation_set(name, &world)?;
         let pairs = &pairs[..episodes.min(pairs.len())];
-        evaluated.extend(evaluate_map(&policy, world, pairs, EpisodeConfig::evaluation(), None));
+        evaluated.extend(evaluate_map(
+            Driver::Policy { policy: &policy, layers: None },
+            world,
+            pairs,
+            EpisodeConfig::evaluation(),
+        ));
     }
     Ok(summarise(&evaluated))
 }

@@ -16,14 +16,13 @@
 //! turn command changing sign at least 10 times (stuck, hesitating between two ways), and
 //! `wandering` otherwise (it kept moving and never got there).
 
-use controller::layers::Layers;
+use crate::eval::Driver;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::maps::generate::family_of;
 use navsim::pairs::Pair;
 use navsim::rollout::EpisodeRun;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
-use policy_core::Policy;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -192,14 +191,9 @@ pub struct Study {
     pub examples: BTreeMap<Failure, Example>,
 }
 
-/// Runs `policy` on every map's pairs under `config` (through the controller's `layers` when
-/// given) and classifies each failure.
-pub fn study(
-    policy: &Policy<'_>,
-    maps: Vec<(String, World, Vec<Pair>)>,
-    config: EpisodeConfig,
-    layers: Option<&Layers>,
-) -> Study {
+/// Runs `driver` (a policy through the controller's layers when given, or the baseline) on
+/// every map's pairs under `config` and classifies each failure.
+pub fn study(driver: Driver<'_>, maps: Vec<(String, World, Vec<Pair>)>, config: EpisodeConfig) -> Study {
     let mut out = Study::default();
     for (name, world, pairs) in maps {
         let family = family_of(&name).to_string();
@@ -208,7 +202,7 @@ pub fn study(
         *out.episodes.entry(family.clone()).or_default() += pairs.len();
         let counts = out.failures.entry(family).or_default();
         for pair in pairs {
-            let run = crate::eval::run_through_controller(policy, &mut env, pair, layers);
+            let (run, _) = driver.run(&mut env, pair);
             let Some(failure) = classify(&worlds[0], &run) else { continue };
             *counts.entry(failure).or_default() += 1;
             out.examples

@@ -24,6 +24,7 @@ use navsim::pairs::{self, Pair};
 use navsim::rollout::Sent;
 use navsim::sim::env::{EVALUATION_TIMEOUT, Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
+use navsim::stats::percentile;
 use policy_core::Policy;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -188,10 +189,6 @@ fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
         Sent { v: layered.v, omega: layered.omega, limited: layered.limited(), escaped: layered.escaping }
     };
     navsim::rollout::run_policy(policy, &mut env, pair, Some(&mut send)).outcome
-}
-
-fn percentile(sorted: &[u64], p: f64) -> u64 {
-    sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0)
 }
 
 /// One finished episode, for a progress display: its number, how many there are, the map,

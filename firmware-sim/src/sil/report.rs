@@ -5,6 +5,7 @@ use navsim::maps::resolve_map;
 use navsim::pairs;
 use navsim::sim::env::Outcome;
 use navsim::sim::world::World;
+use navsim::stats::percentile;
 use policy_core::Policy;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -78,10 +79,6 @@ pub fn shares(outcomes: &[Outcome]) -> MapResult {
 
 fn summarise(episodes: &[SilEpisode]) -> MapResult {
     shares(&episodes.iter().map(|e| e.outcome).collect::<Vec<_>>())
-}
-
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    sorted.get(((sorted.len() as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0.0)
 }
 
 /// Runs `episodes` pairs per map.

@@ -137,13 +137,26 @@ pub fn dijkstra_8(
     weight: impl Fn(usize) -> Option<f64>,
     source: (usize, usize),
 ) -> Vec<f64> {
+    let start = (source.0 < width && source.1 < height).then(|| (source.1 * width + source.0, 0.0));
+    dijkstra_8_from(width, height, resolution, weight, start)
+}
+
+/// [`dijkstra_8`] from several sources, each cell index with the cost it starts at (a
+/// blocked or out-of-grid source is passed over): the cost-to-go to whichever source is
+/// cheapest to reach, counting its start cost.
+pub fn dijkstra_8_from(
+    width: usize,
+    height: usize,
+    resolution: f64,
+    weight: impl Fn(usize) -> Option<f64>,
+    sources: impl IntoIterator<Item = (usize, f64)>,
+) -> Vec<f64> {
     let mut distance = vec![f64::INFINITY; width * height];
     let mut heap = BinaryHeap::new();
-    if source.0 < width && source.1 < height {
-        let start = source.1 * width + source.0;
-        if weight(start).is_some() {
-            distance[start] = 0.0;
-            heap.push(Entry(0.0, start));
+    for (start, cost) in sources {
+        if start < width * height && weight(start).is_some() && cost < distance[start] {
+            distance[start] = cost;
+            heap.push(Entry(cost, start));
         }
     }
     let diagonal = resolution * std::f64::consts::SQRT_2;

@@ -1,6 +1,7 @@
 //! `trainer bench sim`: ray-casting and environment-step throughput; `trainer bench learn`:
-//! the learning loop's speed.
+//! the learning loop's speed; `trainer bench baseline`: the classical baseline's cost.
 
+pub mod baseline;
 pub mod gemm;
 
 use crate::batch::{BatchEnv, BatchStep};

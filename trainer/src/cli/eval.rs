@@ -1,6 +1,7 @@
 //! `trainer eval`.
 
-use crate::eval::{EvalReport, Evaluated, evaluate_map, summarise};
+use crate::baseline::MoveBaseParams;
+use crate::eval::{Driver, EvalReport, Evaluated, evaluate_map, summarise};
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
 use controller::escape::EscapeConfig;
@@ -16,13 +17,85 @@ use policy_core::weights::NumericKind;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// What drives the robot in `trainer eval` and `trainer study`: a policy, through the
+/// controller's layers when asked, or the classical baseline.
+#[derive(clap::Args)]
+pub struct DriverArgs {
+    /// Policy: an exported weights file (f32 or int8), run through policy-core, or a
+    /// `trainer rl` checkpoint (its mean action, through its f32 export).
+    #[arg(long, required_unless_present = "planner", conflicts_with = "planner")]
+    pub policy: Option<PathBuf>,
+    /// Drive with a classical planner instead of a policy: `move-base` is ROS move_base with
+    /// no map (a rolling costmap from the laser, navfn, DWA and move_base's recoveries) with
+    /// the TurtleBot's parameters (`docs/baseline.md`). It sees what the policy sees.
+    #[arg(long, value_enum)]
+    pub planner: Option<PlannerArg>,
+    /// Run the policy through the firmware controller's laser safety field
+    /// (`controller::safety`, the Kobuki's parameters): the command is limited
+    /// so that the robot can stop before any return of the whole 270 deg scan.
+    #[arg(long, conflicts_with = "planner")]
+    pub safety_field: bool,
+    /// Run the policy through the firmware controller's deadlock escape
+    /// (`controller::escape`, the Kobuki's parameters): while 2 s of commands net under 5 cm
+    /// and 0.2 rad, noise is added to the next 2 s of them. Seeded: the evaluation stays
+    /// deterministic.
+    #[arg(long, conflicts_with = "planner")]
+    pub escape: bool,
+    /// The escape's noise stds of v (m/s) and omega (rad/s), instead of the Kobuki's 0.1,0.2.
+    #[arg(long, value_parser = parse_std_pair, requires = "escape", value_name = "V,OMEGA")]
+    pub escape_std: Option<[f32; 2]>,
+}
+
+/// `--planner`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlannerArg {
+    /// move_base with a rolling costmap, navfn and dwa_local_planner (`crate::baseline`).
+    MoveBase,
+}
+
+impl DriverArgs {
+    /// The deadlock escape these flags ask for.
+    fn escape_config(&self) -> Option<EscapeConfig> {
+        let noise_std = self.escape_std.unwrap_or(EscapeConfig::KOBUKI.noise_std);
+        self.escape.then_some(EscapeConfig { noise_std, ..EscapeConfig::KOBUKI })
+    }
+
+    /// What the run is called in reports: the policy's path or the planner's name.
+    pub fn name(&self) -> String {
+        match (&self.policy, self.planner) {
+            (Some(path), _) => path.display().to_string(),
+            (None, _) => "move_base (TurtleBot parameters, no map)".to_string(),
+        }
+    }
+
+    /// Loads what these flags name and calls `run` with it; `laser` is the simulated laser
+    /// the safety field is set up for.
+    pub fn with_driver<R>(
+        &self,
+        laser: &LaserSpec,
+        run: impl FnOnce(Driver<'_>) -> R,
+    ) -> Result<R, Box<dyn std::error::Error>> {
+        let Some(path) = &self.policy else {
+            return match self.planner {
+                Some(PlannerArg::MoveBase) => {
+                    Ok(run(Driver::MoveBase(&MoveBaseParams::TURTLEBOT.checked()?)))
+                }
+                None => Err("give --policy FILE or --planner move-base".into()),
+            };
+        };
+        let bytes = policy_bytes(path)?;
+        let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        let layers = crate::eval::layers_for(laser, self.escape_config(), self.safety_field)?;
+        Ok(run(Driver::Policy { policy: &policy, layers: layers.as_ref() }))
+    }
+}
+
 /// `trainer eval`.
 #[derive(clap::Args)]
 pub struct EvalArgs {
-    /// Policy: an exported weights file (f32 or int8), run through policy-core, or a
-    /// `trainer rl` checkpoint (its mean action, through its f32 export).
-    #[arg(long)]
-    pub policy: PathBuf,
+    /// The policy or planner.
+    #[command(flatten)]
+    pub driver: DriverArgs,
     /// Maps: built-in names, generated maps (`FAMILY-SEED`), map_server YAML files, or
     /// `validation` for the 20 building validation maps; comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
@@ -44,20 +117,6 @@ pub struct EvalArgs {
     /// updates (the simulator the paper trained in).
     #[arg(long, value_enum, default_value = "arc")]
     pub integrator: IntegratorArg,
-    /// Run the policy through the firmware controller's laser safety field
-    /// (`controller::safety`, the Kobuki's parameters): the command is limited
-    /// so that the robot can stop before any return of the whole 270 deg scan.
-    #[arg(long)]
-    pub safety_field: bool,
-    /// Run the policy through the firmware controller's deadlock escape
-    /// (`controller::escape`, the Kobuki's parameters): while 2 s of commands net under 5 cm
-    /// and 0.2 rad, noise is added to the next 2 s of them. Seeded: the evaluation stays
-    /// deterministic.
-    #[arg(long)]
-    pub escape: bool,
-    /// The escape's noise stds of v (m/s) and omega (rad/s), instead of the Kobuki's 0.1,0.2.
-    #[arg(long, value_parser = parse_std_pair, requires = "escape", value_name = "V,OMEGA")]
-    pub escape_std: Option<[f32; 2]>,
     /// The laser: the UTM-30LX (0.25 deg between beams, 30 m), or the seed's Stage ranger
     /// (270/1079 deg, 60 m).
     #[arg(long, value_enum, default_value = "utm30lx")]
@@ -95,12 +154,6 @@ pub enum LaserArg {
 }
 
 impl EvalArgs {
-    /// The deadlock escape these flags ask for.
-    fn escape_config(&self) -> Option<EscapeConfig> {
-        let noise_std = self.escape_std.unwrap_or(EscapeConfig::KOBUKI.noise_std);
-        self.escape.then_some(EscapeConfig { noise_std, ..EscapeConfig::KOBUKI })
-    }
-
     /// The episode rules these flags ask for.
     fn episode_config(&self) -> EpisodeConfig {
         EpisodeConfig {
@@ -146,19 +199,26 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     if args.pairs.is_some() && maps.len() != 1 {
         return Err("--pairs needs exactly one map in --maps".into());
     }
-    let bytes = policy_bytes(&args.policy)?;
-    let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
-    let mut report = EvalReport::default();
-    let mut all: Vec<Evaluated> = Vec::new();
-    let mut families: BTreeMap<&str, (usize, Vec<Evaluated>)> = BTreeMap::new();
+    let config = args.episode_config();
+    let mut worlds = Vec::new();
     for name in &maps {
         let world = resolve_world(name)?;
         // Name the map as it was given (a file's path), whatever went wrong with its pairs.
         let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
-        let config = args.episode_config();
-        let layers = crate::eval::layers_for(&config.laser, args.escape_config(), args.safety_field)?;
-        let episodes =
-            evaluate_map(&policy, world, &pairs[..args.episodes.min(pairs.len())], config, layers.as_ref());
+        worlds.push((name, world, pairs));
+    }
+    let evaluated = args.driver.with_driver(&config.laser, |driver| {
+        worlds
+            .into_iter()
+            .map(|(name, world, pairs)| {
+                (name, evaluate_map(driver, world, &pairs[..args.episodes.min(pairs.len())], config))
+            })
+            .collect::<Vec<_>>()
+    })?;
+    let mut report = EvalReport::default();
+    let mut all: Vec<Evaluated> = Vec::new();
+    let mut families: BTreeMap<&str, (usize, Vec<Evaluated>)> = BTreeMap::new();
+    for (name, episodes) in evaluated {
         report.maps.insert(name.clone(), summarise(&episodes));
         let family = families.entry(family_of(name)).or_default();
         family.0 += 1;
@@ -182,8 +242,16 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
         let overall = ("overall".to_string(), report.overall.clone());
         for (name, r) in report.maps.iter().chain(&report.families).chain([(&overall.0, &overall.1)]) {
+            let recoveries = if args.driver.planner.is_some() {
+                format!(
+                    ", {} recoveries ({:.0} s rotating), {} aborted",
+                    r.recoveries, r.recovery_seconds, r.aborted
+                )
+            } else {
+                String::new()
+            };
             println!(
-                "{name:>14}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}",
+                "{name:>14}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}{recoveries}",
                 r.episodes,
                 100.0 * r.success,
                 100.0 * r.timeout,
@@ -210,13 +278,26 @@ mod tests {
     #[test]
     fn the_escape_is_off_unless_asked_and_its_std_needs_it() {
         let parse = |extra: &[&str]| Cli::try_parse_from([&["eval", "--policy", "p"], extra].concat());
-        assert_eq!(parse(&[]).unwrap().args.escape_config(), None);
-        assert_eq!(parse(&["--escape"]).unwrap().args.escape_config(), Some(EscapeConfig::KOBUKI));
-        let tuned = parse(&["--escape", "--escape-std", "0.05,0.1"]).unwrap().args.escape_config().unwrap();
+        assert_eq!(parse(&[]).unwrap().args.driver.escape_config(), None);
+        assert_eq!(parse(&["--escape"]).unwrap().args.driver.escape_config(), Some(EscapeConfig::KOBUKI));
+        let tuned =
+            parse(&["--escape", "--escape-std", "0.05,0.1"]).unwrap().args.driver.escape_config().unwrap();
         assert_eq!(tuned, EscapeConfig { noise_std: [0.05, 0.1], ..EscapeConfig::KOBUKI });
         assert!(parse(&["--escape-std", "0.05,0.1"]).is_err(), "without --escape");
         for bad in ["0.05", "0.05,0.1,0.2", "-0.1,0.2", "0.1,NaN", "a,b"] {
             assert!(parse(&["--escape", "--escape-std", bad]).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_planner_replaces_the_policy_and_takes_no_layers() {
+        let parse = |words: &[&str]| Cli::try_parse_from([&["eval"], words].concat());
+        let args = parse(&["--planner", "move-base"]).unwrap().args;
+        assert_eq!(args.driver.planner, Some(PlannerArg::MoveBase));
+        assert!(parse(&[]).is_err(), "neither a policy nor a planner");
+        assert!(parse(&["--planner", "move-base", "--policy", "p"]).is_err(), "both");
+        assert!(parse(&["--planner", "move-base", "--safety-field"]).is_err(), "the layers are the policy's");
+        assert!(parse(&["--planner", "move-base", "--escape"]).is_err());
+        assert!(parse(&["--planner", "dwb"]).is_err(), "an unknown planner");
     }
 }

@@ -95,12 +95,32 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The classical map-less baseline's compute per control period on this host (with the
+    /// policy's step on the same scans beside it), its work per period, and from that the
+    /// estimated Cortex-M4F instructions and RAM against the firmware's budgets.
+    Baseline {
+        /// Maps to drive on, each on its first --pairs fixed evaluation pairs.
+        #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
+        maps: Vec<String>,
+        /// Pairs per map.
+        #[arg(long, default_value_t = 10)]
+        pairs: usize,
+        /// The policy timed beside it.
+        #[arg(long, default_value = "weights/default-int8.postcard")]
+        policy: std::path::PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs a benchmark.
 pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
     let (map, seconds, json) = match command {
         BenchCommand::Sim { map, seconds, json } => (map, seconds, json),
+        BenchCommand::Baseline { maps, pairs, policy, json } => {
+            return bench_baseline(maps, *pairs, policy, *json);
+        }
         BenchCommand::Learn { steps_per_iteration, fisher_subsample, iterations, bc_steps, json } => {
             if *steps_per_iteration == 0 || *iterations == 0 || *bc_steps == 0 {
                 return Err(
@@ -211,5 +231,52 @@ pub fn pairs(args: &PairsArgs) -> Result<(), Box<dyn std::error::Error>> {
     navsim::files::write_atomically(&args.out, to_json_lines(&pairs).as_bytes())
         .map_err(|e| format!("{}: {e}", args.out.display()))?;
     eprintln!("wrote {} pairs on {} to {}", pairs.len(), world.name(), args.out.display());
+    Ok(())
+}
+
+/// `trainer bench baseline`.
+fn bench_baseline(
+    maps: &[String],
+    pairs: usize,
+    policy: &std::path::Path,
+    json: bool,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let bytes = std::fs::read(policy).map_err(|e| format!("{}: {e}", policy.display()))?;
+    let policy = policy_core::Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", policy.display()))?;
+    let mut worlds = Vec::new();
+    for name in maps {
+        let world = navsim::maps::resolve_world(name)?;
+        let mut set = navsim::pairs::evaluation_set(name, &world).map_err(|e| format!("{name}: {e}"))?;
+        set.truncate(pairs);
+        worlds.push((world, set));
+    }
+    let params = crate::baseline::MoveBaseParams::TURTLEBOT.checked()?;
+    let r = crate::bench::baseline::bench_baseline(&params, &policy, worlds);
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+        return Ok(());
+    }
+    let t = |t: &crate::bench::baseline::Times| {
+        format!("p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, mean {:.3} ms", t.p50, t.p99, t.max, t.mean)
+    };
+    println!("{} periods of {} episodes on {}", r.steps, r.episodes, r.maps.join(", "));
+    println!("move_base baseline: {}", t(&r.baseline_ms));
+    println!("policy step:        {}", t(&r.policy_ms));
+    let w = &r.mean_work;
+    println!(
+        "work per period (mean): {:.0} ray cells, {:.0} transform cells, {:.0} planner cells, {:.0} roll-out points",
+        w.ray_cells, w.transform_cells, w.planner_cells, w.rollout_points
+    );
+    println!(
+        "Cortex-M4F estimate: {:.2} M instructions per mean period, {:.2} M when it replans, budget {:.2} M",
+        r.m4f_mean_instructions / 1e6,
+        r.m4f_replanning_instructions / 1e6,
+        r.m4f_cycle_budget / 1e6
+    );
+    println!(
+        "RAM for its grids: {} KiB at the least, budget {} KiB",
+        r.ram_bytes / 1024,
+        r.ram_budget / 1024
+    );
     Ok(())
 }

@@ -1,33 +1,26 @@
 //! `trainer study`.
 
-use super::eval::{map_pairs, policy_bytes};
+use super::eval::{DriverArgs, map_pairs};
 use crate::study::{Failure, study};
 use navsim::maps::episodes::to_json_lines;
 use navsim::maps::render::{default_scale, render};
 use navsim::maps::resolve_world;
 use navsim::pairs::EVALUATION_PAIRS;
 use navsim::sim::env::EpisodeConfig;
-use policy_core::Policy;
 use std::path::PathBuf;
 
 /// `trainer study`.
 #[derive(clap::Args)]
 pub struct StudyArgs {
-    /// Policy: a weights file (f32 or int8) or a `trainer rl` checkpoint.
-    #[arg(long)]
-    pub policy: PathBuf,
+    /// The policy (and its layers) or planner, as for `trainer eval`.
+    #[command(flatten)]
+    pub driver: DriverArgs,
     /// Maps, as for `trainer eval` (`validation` for the 20 building validation maps).
     #[arg(long, value_delimiter = ',', default_value = "maze,clutter,validation")]
     pub maps: Vec<String>,
     /// Episodes per map: the first N of its fixed pairs.
     #[arg(long, default_value_t = EVALUATION_PAIRS)]
     pub episodes: usize,
-    /// Through the firmware controller's laser safety field (as `trainer eval --safety-field`).
-    #[arg(long)]
-    pub safety_field: bool,
-    /// Through the firmware controller's deadlock escape (as `trainer eval --escape`).
-    #[arg(long)]
-    pub escape: bool,
     /// Output folder: study.json, study.md, and for each class met CLASS.png (its first
     /// example drawn on its map) and CLASS.jsonl (that episode).
     #[arg(long, short)]
@@ -36,8 +29,6 @@ pub struct StudyArgs {
 
 /// Runs the study and writes its files.
 pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let bytes = policy_bytes(&args.policy)?;
-    let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", args.policy.display()))?;
     let mut maps = Vec::new();
     for name in navsim::maps::validation::expand(&args.maps) {
         let world = resolve_world(&name)?;
@@ -46,19 +37,14 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         maps.push((name, world, pairs));
     }
     let config = EpisodeConfig::evaluation();
-    let layers = crate::eval::layers_for(
-        &config.laser,
-        args.escape.then_some(controller::escape::EscapeConfig::KOBUKI),
-        args.safety_field,
-    )?;
-    let result = study(&policy, maps, config, layers.as_ref());
+    let result = args.driver.with_driver(&config.laser, |driver| study(driver, maps, config))?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let write = |name: &str, bytes: &[u8]| {
         let path = args.out.join(name);
         navsim::files::write_atomically(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))
     };
     write("study.json", serde_json::to_string_pretty(&result)?.as_bytes())?;
-    let mut md = format!("# Failures of `{}`\n\n", args.policy.display());
+    let mut md = format!("# Failures of `{}`\n\n", args.driver.name());
     md += &result.table();
     md += "\nClasses: docs in `trainer/src/study.rs`. One example each:\n\n";
     for failure in Failure::ALL {

@@ -5,7 +5,8 @@
 //! moving through a cell rises exponentially, so plans keep a margin but still pass doors
 //! (costmap_2d inflation: cost ~ exp(-scaling · (distance - inscribed radius))).
 
-use navsim::sim::navigation::dijkstra_8;
+use super::local::Guide;
+use navsim::sim::navigation::dijkstra_8_from;
 use navsim::sim::robot::RADIUS;
 use navsim::sim::world::World;
 
@@ -54,9 +55,25 @@ impl NavigationFunction {
             })
             .collect();
         let (ti, tj) = grid.cell_of(target[0], target[1]);
-        let source = if ti >= 0 && tj >= 0 { (ti as usize, tj as usize) } else { (usize::MAX, usize::MAX) };
-        let value = dijkstra_8(width, height, res, |c| weights[c], source);
-        NavigationFunction { width, height, resolution: res, origin: grid.origin(), value }
+        let source =
+            (ti >= 0 && tj >= 0 && (ti as usize) < width).then(|| (tj as usize * width + ti as usize, 0.0));
+        Self::on_grid(width, height, res, grid.origin(), |c| weights[c], source)
+    }
+
+    /// The navigation function on any grid of `width` x `height` cells of side `resolution`
+    /// whose lower-left corner is at `origin`: `weight` multiplies the cost of moving through
+    /// a cell (`None` = lethal), `sources` are cells and the cost-to-go they start at (the
+    /// target's cell at 0, or the cells a target off the grid is reached from).
+    pub fn on_grid(
+        width: usize,
+        height: usize,
+        resolution: f64,
+        origin: [f64; 2],
+        weight: impl Fn(usize) -> Option<f64>,
+        sources: impl IntoIterator<Item = (usize, f64)>,
+    ) -> Self {
+        let value = dijkstra_8_from(width, height, resolution, weight, sources);
+        NavigationFunction { width, height, resolution, origin, value }
     }
 
     fn cell_value(&self, i: i64, j: i64) -> f64 {
@@ -137,5 +154,15 @@ impl NavigationFunction {
             path.push(centre(i, j));
         }
         path
+    }
+}
+
+impl Guide for NavigationFunction {
+    fn cost_to_go(&self, point: [f64; 2]) -> f64 {
+        self.value(point[0], point[1])
+    }
+
+    fn lookahead(&self, from: [f64; 2], distance: f64) -> Option<[f64; 2]> {
+        NavigationFunction::lookahead(self, from, distance)
     }
 }

@@ -185,8 +185,7 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
                 crash: g.crash.mean,
                 lambda_d: None,
                 lambda_t: None,
-                safety_interventions: 0,
-                escapes: 0,
+                ..EvalResult::default()
             };
             (g.group.clone(), EvalReport { overall: mean, maps: BTreeMap::new(), families: BTreeMap::new() })
         })

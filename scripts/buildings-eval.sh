@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Issue 12's comparison table: a policy in f32 and int8, alone and through the firmware
-# controller's layers (the laser safety field, the deadlock escape, both), on the test maps
-# (maze, clutter: 100 fixed pairs each) and on the 20 building validation maps (house, shop,
-# warehouse, hall: 5 maps x 20 fixed pairs each).
-# Writes OUT/eval-{f32,int8}{,-field,-escape,-field-escape}-{test,validation}.json
-# (`trainer eval --json`) and prints one Markdown row per setting: success / crash % per map
-# or family.
+# The comparison table: a policy in f32 and int8, alone and through the firmware
+# controller's layers (the laser safety field, the deadlock escape, both), and the classical
+# map-less baseline (`trainer eval --planner move-base`, docs/baseline.md) on the same pairs:
+# the test maps (maze, clutter: 100 fixed pairs each) and the 20 building validation maps
+# (house, shop, warehouse, hall: 5 maps x 20 fixed pairs each).
+# Writes OUT/eval-{f32,int8}{,-field,-escape,-field-escape}-{test,validation}.json and
+# OUT/eval-move-base-{test,validation}.json (`trainer eval --json`) and prints one Markdown
+# row per setting: success / crash % per map or family.
 #
 # usage: scripts/buildings-eval.sh F32-FILE INT8-FILE OUT
 #   e.g. scripts/buildings-eval.sh weights/default-f32.postcard weights/default-int8.postcard results/x
@@ -30,6 +31,24 @@ for numeric in f32 int8; do
             > "$out/eval-$numeric$layers-validation.json"
     done
 done
+"$trainer" eval --planner move-base --maps maze,clutter --episodes 100 --json > "$out/eval-move-base-test.json"
+"$trainer" eval --planner move-base --maps validation --episodes 20 --json > "$out/eval-move-base-validation.json"
+
+# One row: the label's cells, then success / crash % per map and family of OUT/eval-NAME-*.json.
+row() {
+    local line="$1" name=$2
+    for map in maze clutter; do
+        line="$line $(grep -o "\"$map\":{[^}]*}" "$out/eval-$name-test.json" |
+            sed -E 's/.*"success":([0-9.]+).*"crash":([0-9.]+).*/\1 \2/' |
+            awk '{printf "%.0f / %.0f", 100*$1, 100*$2}') |"
+    done
+    for family in house shop warehouse hall; do
+        line="$line $(grep -o "\"$family\":{[^}]*}" "$out/eval-$name-validation.json" |
+            sed -E 's/.*"success":([0-9.]+).*"crash":([0-9.]+).*/\1 \2/' |
+            awk '{printf "%.0f / %.0f", 100*$1, 100*$2}') |"
+    done
+    echo "$line"
+}
 echo "| policy | field | escape | maze | clutter | house | shop | warehouse | hall |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for numeric in f32 int8; do
@@ -37,17 +56,7 @@ for numeric in f32 int8; do
         field=off escape=off
         [[ $layers == *field* ]] && field=on
         [[ $layers == *escape* ]] && escape=on
-        row="| $numeric | $field | $escape |"
-        for map in maze clutter; do
-            row="$row $(grep -o "\"$map\":{[^}]*}" "$out/eval-$numeric$layers-test.json" |
-                sed -E 's/.*"success":([0-9.]+).*"crash":([0-9.]+).*/\1 \2/' |
-                awk '{printf "%.0f / %.0f", 100*$1, 100*$2}') |"
-        done
-        for family in house shop warehouse hall; do
-            row="$row $(grep -o "\"$family\":{[^}]*}" "$out/eval-$numeric$layers-validation.json" |
-                sed -E 's/.*"success":([0-9.]+).*"crash":([0-9.]+).*/\1 \2/' |
-                awk '{printf "%.0f / %.0f", 100*$1, 100*$2}') |"
-        done
-        echo "$row"
+        row "| $numeric | $field | $escape |" "$numeric$layers"
     done
 done
+row "| move_base (no map) | - | - |" move-base

@@ -262,3 +262,47 @@ fn one_name_per_concept_and_every_output_is_dash_o() {
         assert!(!help.contains("Arguments:\n  <MAP"), "trainer {}: a positional map", path.join(" "));
     }
 }
+
+#[test]
+fn the_baseline_is_evaluated_like_a_policy_on_a_users_map_and_pairs() {
+    let dir = temp_dir("baseline");
+    let yaml = write_room(&dir);
+    // Two pairs across the empty room, map frame.
+    let pairs = dir.join("pairs.jsonl");
+    std::fs::write(
+        &pairs,
+        "{\"start\":[0.0,0.5,0.0],\"target\":[2.0,1.8]}\n{\"start\":[2.5,2.0,3.1],\"target\":[-0.4,0.0]}\n",
+    )
+    .unwrap();
+    let trajectories = dir.join("paths.jsonl");
+    let (yaml, pairs_arg, paths_arg) =
+        (yaml.to_str().unwrap(), pairs.to_str().unwrap(), trajectories.to_str().unwrap());
+    let out = trainer(&[
+        "eval",
+        "--planner",
+        "move-base",
+        "--maps",
+        yaml,
+        "--pairs",
+        pairs_arg,
+        "--json",
+        "--trajectories",
+        paths_arg,
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let overall = &json["overall"];
+    // The same report as a policy's, with the recovery counts beside it.
+    assert_eq!(overall["episodes"], 2);
+    assert_eq!(overall["success"], 1.0, "{overall}");
+    for key in ["timeout", "crash", "lambda_d", "lambda_t", "recoveries", "recovery_seconds", "aborted"] {
+        assert!(overall.get(key).is_some(), "{key} missing from {overall}");
+    }
+    assert_eq!(std::fs::read_to_string(&trajectories).unwrap().lines().count(), 2);
+    // A policy and a planner together, or neither, are refused before any work.
+    for bad in [&["eval", "--planner", "move-base", "--policy", "x"][..], &["eval", "--maps", "simple"][..]] {
+        let out = trainer(bad);
+        assert!(!out.status.success() && out.stdout.is_empty(), "{bad:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The comparison table: a policy in f32 and int8, alone and through the firmware
-# controller's layers (the laser safety field, the deadlock escape, both), and the classical
+# controller's layers (the laser safety field, the deadlock escape, both, and every layer as
+# the firmware runs them: detour, escape, field, rear limit), and the classical
 # map-less baseline (`trainer eval --planner move-base`, docs/baseline.md) on the same pairs:
 # the test maps (maze, clutter: 100 fixed pairs each) and the 20 building validation maps
 # (house, shop, warehouse, hall: 5 maps x 20 fixed pairs each).
-# Writes OUT/eval-{f32,int8}{,-field,-escape,-field-escape}-{test,validation}.json and
+# Writes OUT/eval-{f32,int8}{,-field,-escape,-field-escape,-all}-{test,validation}.json and
 # OUT/eval-move-base-{test,validation}.json (`trainer eval --json`) and prints one Markdown
 # row per setting: success / crash % per map or family.
 #
@@ -21,10 +22,11 @@ trainer=target/release/trainer
 for numeric in f32 int8; do
     policy=$f32
     [ $numeric = int8 ] && policy=$int8
-    for layers in "" "-field" "-escape" "-field-escape"; do
+    for layers in "" "-field" "-escape" "-field-escape" "-all"; do
         flag=()
         [[ $layers == *field* ]] && flag+=(--safety-field)
         [[ $layers == *escape* ]] && flag+=(--escape)
+        [[ $layers == -all ]] && flag+=(--all-layers)
         "$trainer" eval --policy "$policy" --maps maze,clutter --episodes 100 "${flag[@]}" --json \
             > "$out/eval-$numeric$layers-test.json"
         "$trainer" eval --policy "$policy" --maps validation --episodes 20 "${flag[@]}" --json \
@@ -52,10 +54,11 @@ row() {
 echo "| policy | field | escape | maze | clutter | house | shop | warehouse | hall |"
 echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for numeric in f32 int8; do
-    for layers in "" "-field" "-escape" "-field-escape"; do
+    for layers in "" "-field" "-escape" "-field-escape" "-all"; do
         field=off escape=off
         [[ $layers == *field* ]] && field=on
         [[ $layers == *escape* ]] && escape=on
+        [[ $layers == -all ]] && field="on, detour, rear limit" && escape=on
         row "| $numeric | $field | $escape |" "$numeric$layers"
     done
 done

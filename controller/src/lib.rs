@@ -9,14 +9,18 @@
 //!   so that the base never runs on a stale command. A corrupted packet is dropped by its
 //!   checksum and answered with nothing; the base then times out on its own.
 //! - [`Controller::tick`] runs the policy every [`PERIOD_MS`]: the goal (odometry frame)
-//!   becomes the relative target and the policy gives (v, omega); its [`layers`] (the two
-//!   below, with the Kobuki's speed limits between them) make the command, converted to
+//!   becomes the relative target and the policy gives (v, omega); its [`layers`] (the four
+//!   below, with the Kobuki's speed limits before the field) make the command, converted to
 //!   (speed, radius) as `DiffDrive::velocityCommands` does. Within
 //!   [`robot::GOAL_TOLERANCE`] of the goal the command is a stop.
+//! - The [`detour`], on by default, drives instead of the policy while the robot gets no
+//!   closer to its target: it follows the boundary in the way (TangentBug's side, Bug2's
+//!   leaving rule) and hands back once closer and with the way free.
 //! - The deadlock [`escape`], on by default, adds noise to the command while the policy's
 //!   recent commands net no motion (standing still or chattering in front of an obstacle).
 //! - The laser [`safety`] field, on by default, then limits (v, omega) so that the robot can
-//!   stop before any return of the whole scan along its arc.
+//!   stop before any return of the whole scan along its arc, and the rear limit, on by
+//!   default, stops any reversing: the laser does not see the 90 deg behind.
 //! - The [`supervisor`] always wins: while any stop holds, the command sent is (0, 0).
 #![no_std]
 #![forbid(unsafe_code)]
@@ -24,17 +28,19 @@
 
 #[cfg(feature = "can")]
 pub mod can;
+pub mod detour;
 pub mod escape;
 pub mod layers;
 pub mod safety;
 pub mod supervisor;
 
+use detour::{DetourConfig, DetourConfigError};
 use escape::{EscapeConfig, EscapeConfigError};
 use kobuki_protocol::{
     self as kobuki, BaseControl, Command, Event as KobukiEvent, Feedback, Odometry, PacketFinder, Pose2D,
     Resync,
 };
-use layers::Layers;
+use layers::{LayerConfig, Layers, LayersError};
 use policy_core::mlp::{DEFAULT_WIDTH, Workspace};
 use policy_core::obs::Target;
 use policy_core::policy::{Action, Policy};
@@ -81,8 +87,12 @@ pub struct Cycle {
     pub state: State,
     /// The policy's action, if it ran.
     pub action: Option<Action>,
+    /// Whether the detour drove instead of the policy.
+    pub detouring: bool,
     /// Whether the deadlock escape added noise to it.
     pub escaping: bool,
+    /// Whether the rear limit stopped a reversing command.
+    pub reverse_limited: bool,
     /// What the safety field made of it, when the field is on and the policy ran.
     pub safety: Option<Limited>,
     /// The command that will be sent (a stop unless driving).
@@ -114,6 +124,10 @@ pub struct Counters {
     pub safety_interventions: u32,
     /// Cycles in which the deadlock escape added noise to the policy's command.
     pub escapes: u32,
+    /// Cycles in which the detour drove instead of the policy.
+    pub detours: u32,
+    /// Cycles in which the rear limit stopped a reversing command.
+    pub reverse_limits: u32,
 }
 
 /// The command that starts the laser: `MD` over steps 0..1079, every scan, until `QT`.
@@ -187,6 +201,24 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
     /// cannot be used are refused and the escape stays as it was.
     pub fn set_escape(&mut self, escape: Option<EscapeConfig>) -> Result<(), EscapeConfigError> {
         self.layers.set_escape(escape)
+    }
+
+    /// Sets the detour's parameters, or turns it off (`None`); parameters that cannot be
+    /// used are refused and the detour stays as it was.
+    pub fn set_detour(&mut self, detour: Option<DetourConfig>) -> Result<(), DetourConfigError> {
+        self.layers.set_detour(detour)
+    }
+
+    /// Turns the rear limit on or off.
+    pub fn set_rear_limit(&mut self, on: bool) {
+        self.layers.set_rear_limit(on);
+    }
+
+    /// Replaces every layer by those of `config`; a configuration that cannot be used is
+    /// refused and the layers stay as they were.
+    pub fn set_layers(&mut self, config: LayerConfig) -> Result<(), LayersError> {
+        self.layers = Layers::with(config)?;
+        Ok(())
     }
 
     /// Sets (or clears) the goal, in the odometry frame, metres. A new goal starts the
@@ -298,7 +330,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         let distance = relative.map(|t| libm::hypotf(t.x, t.y));
         let mut action = None;
         let mut safety = None;
-        let mut escaping = false;
+        let (mut escaping, mut detouring, mut reverse_limited) = (false, false, false);
         self.command = BaseControl::STOP;
         self.state = match (relative, distance) {
             (None, _) => State::Idle,
@@ -306,15 +338,22 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             _ if stops.any() => State::SafetyStop,
             (Some(target), _) => match self.policy.step(&self.scan, target, &mut self.workspace) {
                 Ok((a, _report)) => {
-                    let layered = self.layers.apply(&self.scan, a.v, a.omega);
+                    let layered = self.layers.apply(&self.scan, [target.x, target.y], a.v, a.omega);
                     if layered.escaping {
                         self.counters.escapes = self.counters.escapes.saturating_add(1);
+                    }
+                    if layered.detouring {
+                        self.counters.detours = self.counters.detours.saturating_add(1);
+                    }
+                    if layered.reverse_limited {
+                        self.counters.reverse_limits = self.counters.reverse_limits.saturating_add(1);
                     }
                     if layered.limited() {
                         self.counters.safety_interventions =
                             self.counters.safety_interventions.saturating_add(1);
                     }
-                    (escaping, safety) = (layered.escaping, layered.safety);
+                    (escaping, detouring, reverse_limited, safety) =
+                        (layered.escaping, layered.detouring, layered.reverse_limited, layered.safety);
                     self.command = kobuki::velocity_commands(f64::from(layered.v), f64::from(layered.omega));
                     action = Some(a);
                     State::Driving
@@ -331,7 +370,9 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         Some(Cycle {
             state: self.state,
             action,
+            detouring,
             escaping,
+            reverse_limited,
             safety,
             command: self.safe_command(now_ms),
             stops,

@@ -20,7 +20,8 @@
 //! the field, but a scan in which more than [`SafetyConfig::max_invalid_share`] of them are
 //! invalid stops translation: a scanner that cannot see is not a safety device.
 //! Reversing is checked the same way against the returns behind the robot; the 90 deg behind
-//! it that the UTM-30LX cannot see are not covered.
+//! it that the UTM-30LX cannot see are not covered here, which is why the layers end with the
+//! rear limit (`crate::layers`): no reversing at all.
 
 use policy_core::obs::HOKUYO_ERROR_CODE_LIMIT_M;
 
@@ -161,7 +162,7 @@ const ANCHOR_EVERY: usize = 30;
 /// calls). The rotation's rounding error grows by about one f32 ulp per step, so within 30
 /// steps the direction is off by less than 3e-6 rad: 3 um at a metre, against the field's
 /// 5 cm margin.
-struct BeamDirections {
+pub(crate) struct BeamDirections {
     first: f32,
     increment: f32,
     step: (f32, f32),
@@ -171,16 +172,22 @@ struct BeamDirections {
 
 impl BeamDirections {
     fn new(config: &SafetyConfig) -> Self {
+        Self::from(config.first_beam, config.increment)
+    }
+
+    /// Beam 0 at `first` rad, each next `increment` rad on.
+    pub(crate) fn from(first: f32, increment: f32) -> Self {
         BeamDirections {
-            first: config.first_beam,
-            increment: config.increment,
-            step: (libm::sinf(config.increment), libm::cosf(config.increment)),
+            first,
+            increment,
+            step: (libm::sinf(increment), libm::cosf(increment)),
             current: (0.0, 1.0),
             k: 0,
         }
     }
 
-    fn next_beam(&mut self) -> (f32, f32) {
+    /// (sin, cos) of the next beam's angle.
+    pub(crate) fn next_beam(&mut self) -> (f32, f32) {
         self.current = if self.k.is_multiple_of(ANCHOR_EVERY) {
             let angle = self.first + self.k as f32 * self.increment;
             (libm::sinf(angle), libm::cosf(angle))

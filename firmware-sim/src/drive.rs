@@ -9,8 +9,7 @@
 //! zero command and the laser `QT`, so the robot is never left driving.
 
 use crate::serial::Serial;
-use controller::escape::{EscapeConfig, EscapeConfigError};
-use controller::safety::SafetyConfig;
+use controller::layers::{LayerConfig, LayersError};
 use controller::{Controller, Counters, Cycle, State, laser_start};
 use kobuki_protocol::{BaseControl, Command, Pose2D};
 use policy_core::Policy;
@@ -35,22 +34,19 @@ pub struct DriveOptions {
     pub time_limit: Duration,
     /// A device silent for this long ends the drive with an error.
     pub silence_limit: Duration,
-    /// The controller's laser safety field, or `None` to drive without it.
-    pub safety_field: Option<SafetyConfig>,
-    /// The controller's deadlock escape, or `None` to drive without it.
-    pub escape: Option<EscapeConfig>,
+    /// The controller's layers.
+    pub layers: LayerConfig,
 }
 
 impl DriveOptions {
-    /// The evaluation's 5-minute limit, 2 s of silence at most, the Kobuki's safety field and
-    /// deadlock escape.
+    /// The evaluation's 5-minute limit, 2 s of silence at most, every layer of the controller
+    /// with the Kobuki's parameters.
     pub fn to(goal: [f32; 2]) -> Self {
         DriveOptions {
             goal,
             time_limit: Duration::from_secs(300),
             silence_limit: Duration::from_secs(2),
-            safety_field: Some(SafetyConfig::KOBUKI),
-            escape: Some(EscapeConfig::KOBUKI),
+            layers: LayerConfig::KOBUKI,
         }
     }
 }
@@ -90,8 +86,8 @@ pub enum DriveError {
         /// Bytes received from it in all.
         bytes_received: usize,
     },
-    /// The deadlock escape's parameters cannot be used.
-    Escape(EscapeConfigError),
+    /// The layers' parameters cannot be used.
+    Layers(LayersError),
 }
 
 impl fmt::Display for DriveError {
@@ -106,7 +102,7 @@ impl fmt::Display for DriveError {
                 path.display(),
                 silent_for.as_secs_f64()
             ),
-            DriveError::Escape(e) => write!(f, "{e}"),
+            DriveError::Layers(e) => write!(f, "{e}"),
         }
     }
 }
@@ -116,7 +112,7 @@ impl std::error::Error for DriveError {
         match self {
             DriveError::Io { source, .. } => Some(source),
             DriveError::Silent { .. } => None,
-            DriveError::Escape(e) => Some(e),
+            DriveError::Layers(e) => Some(e),
         }
     }
 }
@@ -191,8 +187,7 @@ fn run(
     mut status: impl FnMut(&Status),
 ) -> Result<DriveSummary, DriveError> {
     let mut controller: Controller<'_> = Controller::new(policy);
-    controller.set_safety_field(options.safety_field);
-    controller.set_escape(options.escape).map_err(DriveError::Escape)?;
+    controller.set_layers(options.layers).map_err(DriveError::Layers)?;
     controller.set_goal(Some(options.goal));
     // QT first: a laser left streaming by an earlier run would refuse a second MD.
     let mut command = [0u8; 32];

@@ -1,8 +1,7 @@
 //! `firmware-sim`: command-line front end.
 
 use clap::{Parser, Subcommand};
-use controller::escape::EscapeConfig;
-use controller::safety::SafetyConfig;
+use controller::layers::LayerConfig;
 use firmware_sim::serial::{KOBUKI_BAUD, Serial};
 use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::realtime::{Devices, OutputFaults, VirtualRobot};
@@ -94,6 +93,12 @@ enum Command {
         /// Run the controller without its deadlock escape (on by default, as in the firmware).
         #[arg(long)]
         no_escape: bool,
+        /// Run the controller without its detour (on by default, as in the firmware).
+        #[arg(long)]
+        no_detour: bool,
+        /// Run the controller without its rear limit (on by default, as in the firmware).
+        #[arg(long)]
+        no_rear_limit: bool,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -194,6 +199,12 @@ enum Command {
         /// Drive without the deadlock escape (on by default, as in the firmware).
         #[arg(long)]
         no_escape: bool,
+        /// Drive without the detour (on by default, as in the firmware).
+        #[arg(long)]
+        no_detour: bool,
+        /// Drive without the rear limit (on by default, as in the firmware).
+        #[arg(long)]
+        no_rear_limit: bool,
         /// Print a JSON summary at the end.
         #[arg(long)]
         json: bool,
@@ -270,7 +281,7 @@ fn print_status(status: &drive::Status, terminal: bool) {
     .filter_map(|(on, name)| on.then_some(name))
     .collect();
     let line = format!(
-        "{:7.1} s  {:?}  to goal {distance}  v {v:+.2} m/s  w {w:+.2} rad/s  pose ({:+.2}, {:+.2}, {:+.0} deg)  stops: {}  field slowed {}  escapes {}",
+        "{:7.1} s  {:?}  to goal {distance}  v {v:+.2} m/s  w {w:+.2} rad/s  pose ({:+.2}, {:+.2}, {:+.0} deg)  stops: {}  field slowed {}  escapes {}  detours {}  reverse limits {}",
         status.elapsed_s,
         c.state,
         status.pose.x,
@@ -279,6 +290,8 @@ fn print_status(status: &drive::Status, terminal: bool) {
         if held.is_empty() { "none".to_string() } else { held.join(", ") },
         status.counters.safety_interventions,
         status.counters.escapes,
+        status.counters.detours,
+        status.counters.reverse_limits,
     );
     if terminal {
         eprint!("\r{line}\x1b[K");
@@ -455,6 +468,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             budget_ms,
             no_safety_field,
             no_escape,
+            no_detour,
+            no_rear_limit,
             json,
         } => {
             let file = WeightsFile::read(&policy)?;
@@ -463,9 +478,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 Link::Memory => LinkKind::Memory,
                 Link::Pty => LinkKind::Pty,
             };
-            let safety_field = (!no_safety_field).then_some(SafetyConfig::KOBUKI);
-            let escape = (!no_escape).then_some(EscapeConfig::KOBUKI);
-            let config = SilConfig { faults, seed, link, safety_field, escape };
+            let layers = layer_config(no_safety_field, no_escape, no_detour, no_rear_limit);
+            let config = SilConfig { faults, seed, link, layers };
             let r = report::run(&file.policy()?, &maps, episodes, config)?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);
@@ -485,10 +499,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     t.cycles, t.p50_ms, t.p99_ms, t.max_ms, t.deadline_misses
                 );
                 println!(
-                    "safety stops {}, safety-field interventions {}, escape cycles {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
+                    "safety stops {}, safety-field interventions {}, escape cycles {}, detour cycles {}, reverse limits {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
                     r.safety_stops,
                     r.safety_interventions,
                     r.escapes,
+                    r.detours,
+                    r.reverse_limits,
                     r.unsafe_episodes,
                     r.corrupted_bytes,
                     r.dropped_bytes,
@@ -576,15 +592,25 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 return Err("the board image is over its flash or RAM budget".into());
             }
         }
-        Command::Drive { kobuki, laser, policy, goal, time_limit, no_safety_field, no_escape, json } => {
+        Command::Drive {
+            kobuki,
+            laser,
+            policy,
+            goal,
+            time_limit,
+            no_safety_field,
+            no_escape,
+            no_detour,
+            no_rear_limit,
+            json,
+        } => {
             let file = WeightsFile::read(&policy)?;
             let policy = file.policy()?;
             let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
                 .map_err(|e| format!("--time-limit {time_limit}: {e}"))?;
             let options = drive::DriveOptions {
                 time_limit,
-                safety_field: (!no_safety_field).then_some(SafetyConfig::KOBUKI),
-                escape: (!no_escape).then_some(EscapeConfig::KOBUKI),
+                layers: layer_config(no_safety_field, no_escape, no_detour, no_rear_limit),
                 ..drive::DriveOptions::to(goal)
             };
             let mut kobuki = Serial::open(&kobuki, KOBUKI_BAUD)?;
@@ -612,6 +638,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         "safety_stops": c.safety_stops,
                         "safety_interventions": c.safety_interventions,
                         "escapes": c.escapes,
+                        "detours": c.detours,
+                        "reverse_limits": c.reverse_limits,
                         "policy_errors": c.policy_errors,
                         "feedback_packets": c.feedback_packets,
                         "dropped_base_bytes": c.dropped_base_bytes,
@@ -670,5 +698,16 @@ fn main() -> ExitCode {
             eprintln!("firmware-sim: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The controller's layers with the Kobuki's parameters, less those switched off.
+fn layer_config(no_safety_field: bool, no_escape: bool, no_detour: bool, no_rear_limit: bool) -> LayerConfig {
+    let kobuki = LayerConfig::KOBUKI;
+    LayerConfig {
+        safety_field: kobuki.safety_field.filter(|_| !no_safety_field),
+        escape: kobuki.escape.filter(|_| !no_escape),
+        detour: kobuki.detour.filter(|_| !no_detour),
+        rear_limit: kobuki.rear_limit && !no_rear_limit,
     }
 }

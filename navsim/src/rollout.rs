@@ -25,6 +25,10 @@ pub struct EpisodeRun {
     pub interventions: usize,
     /// Steps in which the deadlock escape added noise to it.
     pub escapes: usize,
+    /// Steps in which the detour drove instead of the policy.
+    pub detours: usize,
+    /// Steps in which the rear limit stopped a reversing command.
+    pub reverse_limits: usize,
 }
 
 impl EpisodeRun {
@@ -56,12 +60,16 @@ pub struct Sent {
     pub limited: bool,
     /// Whether the deadlock escape added noise to it.
     pub escaped: bool,
+    /// Whether the detour drove instead of the policy.
+    pub detoured: bool,
+    /// Whether the rear limit stopped a reversing command.
+    pub reverse_limited: bool,
 }
 
 /// The firmware controller's layers between the policy and the base, for one episode:
-/// `(scan, v, omega)` in (the whole scan), what is sent out. Stateful, since the deadlock
-/// escape remembers the commands it sent.
-pub type CommandLayers<'a> = &'a mut dyn FnMut(&[f32], f32, f32) -> Sent;
+/// `(scan, target, v, omega)` in (the whole scan, the target in the robot frame), what is
+/// sent out. Stateful, since the detour and the deadlock escape remember what they saw.
+pub type CommandLayers<'a> = &'a mut dyn FnMut(&[f32], [f32; 2], f32, f32) -> Sent;
 
 /// Runs the policy (deterministic action: the mean) from a pair until the episode ends,
 /// through `layers` when given (as the firmware's controller runs its deadlock escape and
@@ -75,15 +83,17 @@ pub fn run_policy(
     env.reset_to(env.world_index(), pair.start, pair.target);
     let mut ws = DefaultWorkspace::new();
     let (mut poses, mut commands) = (vec![pair.start], Vec::new());
-    let (mut interventions, mut escapes) = (0, 0);
+    let (mut interventions, mut escapes, mut detours, mut reverse_limits) = (0, 0, 0, 0);
     loop {
         let target = env.relative_target();
         let (v, w) = match policy.step(env.scan(), target, &mut ws) {
             Ok((a, _)) => match layers.as_mut() {
                 Some(layers) => {
-                    let sent = layers(env.last_scan(), a.v, a.omega);
+                    let sent = layers(env.last_scan(), [target.x, target.y], a.v, a.omega);
                     interventions += usize::from(sent.limited);
                     escapes += usize::from(sent.escaped);
+                    detours += usize::from(sent.detoured);
+                    reverse_limits += usize::from(sent.reverse_limited);
                     (sent.v, sent.omega)
                 }
                 None => (a.v, a.omega),
@@ -96,7 +106,7 @@ pub fn run_policy(
         commands.push((v, w));
         poses.push(env.pose());
         if let Some(outcome) = t.outcome {
-            return EpisodeRun { outcome, poses, commands, interventions, escapes };
+            return EpisodeRun { outcome, poses, commands, interventions, escapes, detours, reverse_limits };
         }
     }
 }

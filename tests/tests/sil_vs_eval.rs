@@ -29,7 +29,12 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
         [(false, false, "without the layers"), (false, true, "with the field"), (true, true, "with both")];
     for (escape, safety, name) in cases {
         let escape_config = escape.then_some(EscapeConfig::KOBUKI);
-        let layers = trainer::eval::layers_for(&laser, escape_config, safety).unwrap();
+        let config = controller::layers::LayerConfig {
+            escape: escape_config,
+            safety_field: safety.then_some(controller::safety::SafetyConfig::KOBUKI),
+            ..controller::layers::LayerConfig::OFF
+        };
+        let layers = trainer::eval::layers_for(&laser, config).unwrap();
         let eval = evaluate_map(
             Driver::Policy { policy: &policy, layers: layers.as_ref() },
             World::new(map.name.clone(), map.grid.clone()),
@@ -37,8 +42,11 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
             EpisodeConfig::evaluation(),
         );
         let config = SilConfig {
-            safety_field: safety.then_some(field),
-            escape: escape_config,
+            layers: controller::layers::LayerConfig {
+                safety_field: safety.then_some(field),
+                escape: escape_config,
+                ..controller::layers::LayerConfig::OFF
+            },
             ..SilConfig::default()
         };
         let sil: Vec<_> = pairs.iter().map(|&p| run_episode(&policy, &world, p, config).unwrap()).collect();

@@ -9,8 +9,7 @@
 
 use crate::baseline::{self, Checked};
 use crate::expert::Expert;
-use controller::escape::{EscapeConfig, EscapeConfigError};
-use controller::layers::Layers;
+use controller::layers::{LayerConfig, Layers, LayersError};
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
@@ -39,6 +38,10 @@ pub struct EvalResult {
     pub lambda_d: Option<f64>,
     /// Mean of (policy time / expert time) over the same episodes.
     pub lambda_t: Option<f64>,
+    /// Control steps driven, all episodes together: what the layer counts below are shares
+    /// of.
+    #[serde(default)]
+    pub steps: usize,
     /// Control steps in which the laser safety field changed the policy's command (0 when
     /// evaluated without it).
     #[serde(default)]
@@ -47,6 +50,12 @@ pub struct EvalResult {
     /// without it).
     #[serde(default)]
     pub escapes: usize,
+    /// Control steps in which the controller's detour drove instead of the policy.
+    #[serde(default)]
+    pub detours: usize,
+    /// Control steps in which the rear limit stopped a reversing command.
+    #[serde(default)]
+    pub reverse_limits: usize,
     /// Recovery behaviours started (the baseline's; 0 for a policy).
     #[serde(default)]
     pub recoveries: usize,
@@ -90,6 +99,10 @@ pub struct Evaluated {
     pub interventions: usize,
     /// Steps in which the deadlock escape added noise to it.
     pub escapes: usize,
+    /// Steps in which the detour drove instead of the policy.
+    pub detours: usize,
+    /// Steps in which the rear limit stopped a reversing command.
+    pub reverse_limits: usize,
     /// What the baseline stack did (zero for a policy).
     pub baseline: baseline::MoveBaseCounts,
 }
@@ -135,18 +148,21 @@ pub fn safety_field_for(laser: &LaserSpec) -> SafetyConfig {
     )
 }
 
-/// The firmware controller's layers for `trainer eval --escape --safety-field`: the deadlock
-/// escape `escape` when given, the Kobuki's safety field for the simulated laser `laser` when
-/// `safety_field`. `None` when both are off: the policy alone.
-pub fn layers_for(
-    laser: &LaserSpec,
-    escape: Option<EscapeConfig>,
-    safety_field: bool,
-) -> Result<Option<Layers>, EscapeConfigError> {
-    if escape.is_none() && !safety_field {
+/// The firmware controller's layers of `config` for the simulated laser `laser` (the safety
+/// field and the detour read the scan with that laser's beam angles and mounting). `None`
+/// when every layer is off: the policy alone.
+pub fn layers_for(laser: &LaserSpec, config: LayerConfig) -> Result<Option<Layers>, LayersError> {
+    if config == LayerConfig::OFF {
         return Ok(None);
     }
-    Layers::new(escape, safety_field.then(|| safety_field_for(laser))).map(Some)
+    let (first, increment, offset) =
+        (laser.angle_min as f32, laser.angle_increment as f32, laser.forward_offset as f32);
+    Layers::with(LayerConfig {
+        detour: config.detour.map(|d| d.with_laser(first, increment, offset)),
+        safety_field: config.safety_field.map(|f| f.with_laser(first, increment, offset)),
+        ..config
+    })
+    .map(Some)
 }
 
 /// [`run_policy`] through the controller's `layers` when given, started afresh for the
@@ -160,9 +176,16 @@ pub fn run_through_controller(
     let Some(layers) = layers else { return run_policy(policy, env, pair, None) };
     let mut layers = layers.clone();
     layers.reset();
-    let mut send = |scan: &[f32], v, omega| {
-        let layered = layers.apply(scan, v, omega);
-        Sent { v: layered.v, omega: layered.omega, limited: layered.limited(), escaped: layered.escaping }
+    let mut send = |scan: &[f32], target: [f32; 2], v, omega| {
+        let layered = layers.apply(scan, target, v, omega);
+        Sent {
+            v: layered.v,
+            omega: layered.omega,
+            limited: layered.limited(),
+            escaped: layered.escaping,
+            detoured: layered.detouring,
+            reverse_limited: layered.reverse_limited,
+        }
     };
     run_policy(policy, env, pair, Some(&mut send))
 }
@@ -195,6 +218,8 @@ pub fn evaluate_map(
                 trace: run.trace(pair),
                 interventions: run.interventions,
                 escapes: run.escapes,
+                detours: run.detours,
+                reverse_limits: run.reverse_limits,
                 baseline,
             }
         })
@@ -220,8 +245,11 @@ pub fn summarise(episodes: &[Evaluated]) -> EvalResult {
         crash: share(Outcome::Crash),
         lambda_d: mean(|r| r.0),
         lambda_t: mean(|r| r.1),
+        steps: episodes.iter().map(|e| e.trace.path.len().saturating_sub(1)).sum(),
         safety_interventions: episodes.iter().map(|e| e.interventions).sum(),
         escapes: episodes.iter().map(|e| e.escapes).sum(),
+        detours: episodes.iter().map(|e| e.detours).sum(),
+        reverse_limits: episodes.iter().map(|e| e.reverse_limits).sum(),
         recoveries: episodes.iter().map(|e| e.baseline.recoveries).sum(),
         recovery_seconds: episodes.iter().map(|e| e.baseline.recovery_steps as f64 * PERIOD).sum(),
         aborted: episodes.iter().filter(|e| e.baseline.aborted).count(),

@@ -269,6 +269,8 @@ mod tests {
             commands: vec![command],
             interventions: 0,
             escapes: 0,
+            detours: 0,
+            reverse_limits: 0,
         }
     }
 
@@ -302,6 +304,8 @@ mod tests {
             commands: (0..150).map(|k| (0.0, if k % 2 == 0 { 0.5 } else { -0.5 })).collect(),
             interventions: 0,
             escapes: 0,
+            detours: 0,
+            reverse_limits: 0,
         };
         assert_eq!(classify(&w, &stuck), Some(Failure::Oscillating));
         let moving = EpisodeRun {

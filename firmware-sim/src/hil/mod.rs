@@ -184,9 +184,16 @@ fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
     let mut layers = Layers::kobuki();
     layers.set_safety_field(Some(field));
     let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    let mut send = |scan: &[f32], v, omega| {
-        let layered = layers.apply(scan, v, omega);
-        Sent { v: layered.v, omega: layered.omega, limited: layered.limited(), escaped: layered.escaping }
+    let mut send = |scan: &[f32], target: [f32; 2], v, omega| {
+        let layered = layers.apply(scan, target, v, omega);
+        Sent {
+            v: layered.v,
+            omega: layered.omega,
+            limited: layered.limited(),
+            escaped: layered.escaping,
+            detoured: layered.detouring,
+            reverse_limited: layered.reverse_limited,
+        }
     };
     navsim::rollout::run_policy(policy, &mut env, pair, Some(&mut send)).outcome
 }

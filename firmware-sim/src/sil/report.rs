@@ -53,6 +53,10 @@ pub struct SilReport {
     pub safety_interventions: u64,
     /// Control cycles in which the deadlock escape added noise to the policy's command.
     pub escapes: u64,
+    /// Control cycles in which the detour drove instead of the policy.
+    pub detours: u64,
+    /// Control cycles in which the rear limit stopped a reversing command.
+    pub reverse_limits: u64,
     /// Episodes in which the base moved while a stop held (must be 0).
     pub unsafe_episodes: usize,
     /// Bytes the links corrupted and dropped.
@@ -123,6 +127,8 @@ pub fn run(
     report.safety_stops = all.iter().map(|e| u64::from(e.safety_stops)).sum();
     report.safety_interventions = all.iter().map(|e| u64::from(e.safety_interventions)).sum();
     report.escapes = all.iter().map(|e| u64::from(e.escapes)).sum();
+    report.detours = all.iter().map(|e| u64::from(e.detours)).sum();
+    report.reverse_limits = all.iter().map(|e| u64::from(e.reverse_limits)).sum();
     report.unsafe_episodes = all.iter().filter(|e| e.moved_while_stopped).count();
     report.corrupted_bytes = all.iter().map(|e| e.links.corrupted).sum();
     report.dropped_bytes = all.iter().map(|e| e.links.dropped).sum();

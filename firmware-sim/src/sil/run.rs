@@ -6,8 +6,7 @@ use super::hokuyo::VirtualHokuyo;
 use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
-use controller::escape::EscapeConfig;
-use controller::safety::SafetyConfig;
+use controller::layers::LayerConfig;
 use controller::{Controller, PERIOD_MS, State, laser_start};
 use kobuki_protocol::{Event, PacketFinder, Resync, SubPayloads};
 use navsim::pairs::Pair;
@@ -42,10 +41,8 @@ pub struct SilConfig {
     pub seed: u64,
     /// Memory or pseudo-terminal links (the faults apply on top of either).
     pub link: LinkKind,
-    /// The controller's laser safety field (on by default, as in the firmware), or `None`.
-    pub safety_field: Option<SafetyConfig>,
-    /// The controller's deadlock escape (on by default, as in the firmware), or `None`.
-    pub escape: Option<EscapeConfig>,
+    /// The controller's layers (all on by default, as in the firmware).
+    pub layers: LayerConfig,
 }
 
 impl Default for SilConfig {
@@ -54,8 +51,7 @@ impl Default for SilConfig {
             faults: Faults::default(),
             seed: 0,
             link: LinkKind::default(),
-            safety_field: Some(SafetyConfig::KOBUKI),
-            escape: Some(EscapeConfig::KOBUKI),
+            layers: LayerConfig::KOBUKI,
         }
     }
 }
@@ -75,6 +71,10 @@ pub struct SilEpisode {
     pub safety_interventions: u32,
     /// Cycles in which the deadlock escape added noise to the command.
     pub escapes: u32,
+    /// Cycles in which the detour drove instead of the policy.
+    pub detours: u32,
+    /// Cycles in which the rear limit stopped a reversing command.
+    pub reverse_limits: u32,
     /// Base bytes the controller's packet finder dropped.
     pub dropped_base_bytes: u32,
     /// Scans the controller's decoder rejected.
@@ -136,8 +136,7 @@ pub fn run_episode(
 ) -> io::Result<SilEpisode> {
     let caster = world.caster();
     let mut controller: Controller<'_> = Controller::new(policy.clone());
-    controller.set_safety_field(config.safety_field);
-    controller.set_escape(config.escape).map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
+    controller.set_layers(config.layers).map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
     let mut base = VirtualKobuki::new(pair.start);
     let mut laser = VirtualHokuyo::default();
     let link = |k: u64| Link::new(config.faults, config.seed.wrapping_mul(4).wrapping_add(k));
@@ -161,6 +160,8 @@ pub fn run_episode(
         safety_stops: 0,
         safety_interventions: 0,
         escapes: 0,
+        detours: 0,
+        reverse_limits: 0,
         dropped_base_bytes: 0,
         rejected_scans: 0,
         path: vec![[sx, sy]],
@@ -233,6 +234,8 @@ pub fn run_episode(
     episode.safety_stops = counters.safety_stops;
     episode.safety_interventions = counters.safety_interventions;
     episode.escapes = counters.escapes;
+    episode.detours = counters.detours;
+    episode.reverse_limits = counters.reverse_limits;
     episode.dropped_base_bytes = counters.dropped_base_bytes;
     episode.rejected_scans = counters.rejected_scans;
     episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats]

@@ -290,7 +290,15 @@ pub fn run_move_base(params: &Checked, env: &mut Env, pair: Pair) -> BaselineEpi
         commands.push((v, omega));
         poses.push(env.pose());
         if let Some(outcome) = transition.outcome {
-            let run = EpisodeRun { outcome, poses, commands, interventions: 0, escapes: 0 };
+            let run = EpisodeRun {
+                outcome,
+                poses,
+                commands,
+                interventions: 0,
+                escapes: 0,
+                detours: 0,
+                reverse_limits: 0,
+            };
             return BaselineEpisode { run, counts: move_base.counts(), step_seconds };
         }
     }

@@ -4,7 +4,10 @@ use crate::baseline::MoveBaseParams;
 use crate::eval::{Driver, EvalReport, Evaluated, evaluate_map, summarise};
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
+use controller::detour::DetourConfig;
 use controller::escape::EscapeConfig;
+use controller::layers::LayerConfig;
+use controller::safety::SafetyConfig;
 use navsim::maps::episodes::to_json_lines;
 use navsim::maps::generate::family_of;
 use navsim::maps::resolve_world;
@@ -44,6 +47,19 @@ pub struct DriverArgs {
     /// The escape's noise stds of v (m/s) and omega (rad/s), instead of the Kobuki's 0.1,0.2.
     #[arg(long, value_parser = parse_std_pair, requires = "escape", value_name = "V,OMEGA")]
     pub escape_std: Option<[f32; 2]>,
+    /// Run the policy through the firmware controller's detour (`controller::detour`, the
+    /// Kobuki's parameters): after 10 s without getting 0.25 m closer to the target, the
+    /// controller follows the boundary in the way until it is closer and the way is free.
+    #[arg(long, conflicts_with = "planner")]
+    pub detour: bool,
+    /// Run the policy through the firmware controller's rear limit (`controller::layers`):
+    /// no reversing into the 90 deg the laser does not see.
+    #[arg(long, conflicts_with = "planner")]
+    pub rear_limit: bool,
+    /// Every layer of the firmware controller, as it runs on the robot: detour, escape,
+    /// field, rear limit.
+    #[arg(long, conflicts_with_all = ["planner", "safety_field", "escape", "detour", "rear_limit"])]
+    pub all_layers: bool,
 }
 
 /// `--planner`.
@@ -57,7 +73,18 @@ impl DriverArgs {
     /// The deadlock escape these flags ask for.
     fn escape_config(&self) -> Option<EscapeConfig> {
         let noise_std = self.escape_std.unwrap_or(EscapeConfig::KOBUKI.noise_std);
-        self.escape.then_some(EscapeConfig { noise_std, ..EscapeConfig::KOBUKI })
+        (self.escape || self.all_layers).then_some(EscapeConfig { noise_std, ..EscapeConfig::KOBUKI })
+    }
+
+    /// The controller's layers these flags ask for.
+    pub fn layer_config(&self) -> LayerConfig {
+        let all = self.all_layers;
+        LayerConfig {
+            detour: (self.detour || all).then_some(DetourConfig::KOBUKI),
+            escape: self.escape_config(),
+            safety_field: (self.safety_field || all).then_some(SafetyConfig::KOBUKI),
+            rear_limit: self.rear_limit || all,
+        }
     }
 
     /// What the run is called in reports: the policy's path or the planner's name.
@@ -85,7 +112,7 @@ impl DriverArgs {
         };
         let bytes = policy_bytes(path)?;
         let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        let layers = crate::eval::layers_for(laser, self.escape_config(), self.safety_field)?;
+        let layers = crate::eval::layers_for(laser, self.layer_config())?;
         Ok(run(Driver::Policy { policy: &policy, layers: layers.as_ref() }))
     }
 }
@@ -242,13 +269,21 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
         let overall = ("overall".to_string(), report.overall.clone());
         for (name, r) in report.maps.iter().chain(&report.families).chain([(&overall.0, &overall.1)]) {
+            let share = |n: usize| 100.0 * n as f64 / r.steps.max(1) as f64;
             let recoveries = if args.driver.planner.is_some() {
                 format!(
                     ", {} recoveries ({:.0} s rotating), {} aborted",
                     r.recoveries, r.recovery_seconds, r.aborted
                 )
             } else {
-                String::new()
+                format!(
+                    "; of {} periods: detour {:.1}%, escape {:.1}%, field {:.1}%, rear limit {:.1}%",
+                    r.steps,
+                    share(r.detours),
+                    share(r.escapes),
+                    share(r.safety_interventions),
+                    share(r.reverse_limits)
+                )
             };
             println!(
                 "{name:>14}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}{recoveries}",

@@ -314,7 +314,9 @@ impl Detour {
             return by_bearing;
         }
         let bearing = libm::atan2f(target[1], target[0] - c.laser_offset);
-        let k0 = libm::roundf((bearing - c.first_beam) / c.increment).clamp(0.0, (n - 1) as f32) as usize;
+        // `as` saturates (a NaN becomes 0) and `min` keeps it on the scan: no panic path, as
+        // `clamp` with bounds known only at run time would have.
+        let k0 = (libm::roundf((bearing - c.first_beam) / c.increment).max(0.0) as usize).min(n - 1);
         let point = |k: usize| {
             let range = scan.get(k).copied().unwrap_or(f32::NAN);
             let blocking = range > HOKUYO_ERROR_CODE_LIMIT_M && range < distance;
@@ -392,7 +394,7 @@ impl Detour {
         let tangent = angle - s * core::f32::consts::FRAC_PI_2;
         let error = distance - c.wall_distance;
         let heading = tangent + s * (c.distance_gain * error).clamp(-1.0, 1.0);
-        let omega = (c.heading_gain * heading).clamp(-c.max_omega, c.max_omega);
+        let omega = (c.heading_gain * heading).max(-c.max_omega).min(c.max_omega);
         if view.ahead < c.wall_distance {
             // Blocked ahead (a concave corner): turn in place away from the boundary.
             return Detoured { v: 0.0, omega: -s * c.max_omega, detouring: true };

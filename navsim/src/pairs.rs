@@ -4,7 +4,7 @@
 
 use crate::sim::robot::Pose;
 use crate::sim::world::{SpawnError, World};
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -73,9 +73,26 @@ pub fn building_pairs(world: &World, count: usize, seed: u64) -> Result<Vec<Pair
     Ok(pairs.into_iter().map(|(start, target)| Pair { start, target }).collect())
 }
 
+/// `count` pairs on a `posts` course ([`crate::maps::posts`]) drawn from `seed`: the start on
+/// the start line ([`crate::maps::posts::START_X`]), facing the field, the target on the
+/// target line 10 m ahead, each at a spawnable y within 1.8 m of the corridor's axis.
+pub fn course_pairs(world: &World, count: usize, seed: u64) -> Result<Vec<Pair>, SpawnError> {
+    use crate::maps::posts::{START_X, TARGET_X};
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let no_pair = || SpawnError::NoValidPair { map: world.name().to_string() };
+    let mut on_line = |x: f64| {
+        (0..1000).map(|_| rng.random_range(-1.8..1.8)).find(|&y| world.is_spawnable(x, y)).ok_or_else(no_pair)
+    };
+    (0..count)
+        .map(|_| {
+            Ok(Pair { start: [START_X, on_line(START_X)?, 0.0], target: [TARGET_X, on_line(TARGET_X)?] })
+        })
+        .collect()
+}
+
 /// The shipped evaluation sets, `maps/pairs/NAME.jsonl`, compiled in so that a tool installed
 /// anywhere judges every model on the same episodes: one per built-in map, one per building
-/// validation map ([`crate::maps::validation`]).
+/// validation map and one per held-out post field ([`crate::maps::validation`]).
 macro_rules! shipped {
     ($($name:literal),* $(,)?) => {
         &[$(($name, include_str!(concat!("../../maps/pairs/", $name, ".jsonl")))),*]
@@ -116,6 +133,16 @@ pub const SHIPPED: &[(&str, &str)] = shipped![
     "warehouse-9003",
     "warehouse-9004",
     "warehouse-9005",
+    "posts-9001",
+    "posts-9002",
+    "posts-9003",
+    "posts-9004",
+    "posts-9005",
+    "posts-9006",
+    "posts-9007",
+    "posts-9008",
+    "posts-9009",
+    "posts-9010",
 ];
 
 /// The evaluation pairs of map `name`: the shipped set for a built-in or validation map,

@@ -6,7 +6,7 @@ use navsim::sim::robot::collides;
 use navsim::sim::world::World;
 
 #[test]
-fn the_compiled_in_sets_are_the_files_in_maps_pairs_one_per_built_in_and_validation_map() {
+fn the_compiled_in_sets_are_the_files_in_maps_pairs_one_per_built_in_validation_map_and_post_field() {
     let folder = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../maps/pairs");
     let mut on_disk: Vec<String> = std::fs::read_dir(&folder)
         .unwrap()
@@ -15,6 +15,7 @@ fn the_compiled_in_sets_are_the_files_in_maps_pairs_one_per_built_in_and_validat
     on_disk.sort();
     let mut expected: Vec<String> = BUILTINS.iter().map(|b| b.name.to_string()).collect();
     expected.extend(navsim::maps::validation::names());
+    expected.extend(navsim::maps::validation::post_field_names());
     expected.sort();
     let mut compiled: Vec<String> = SHIPPED.iter().map(|(name, _)| name.to_string()).collect();
     compiled.sort();
@@ -75,6 +76,34 @@ fn shipped_building_validation_pairs_are_reproducible_and_follow_the_building_ru
             }
             let apart = (start[0] - pair.target[0]).hypot(start[1] - pair.target[1]);
             assert!(apart >= BUILDING_MIN_DISTANCE, "{name}: {pair:?}");
+        }
+    }
+}
+
+#[test]
+fn shipped_post_field_pairs_are_reproducible_and_run_from_the_start_line_to_10_m_ahead() {
+    use navsim::maps::{posts, resolve_map, validation};
+    use navsim::pairs::course_pairs;
+    let names = validation::post_field_names();
+    assert_eq!(names.len(), 10);
+    for name in names {
+        let map = resolve_map(&name).unwrap();
+        assert!(posts::passable(&map.grid), "{name}");
+        let world = World::new(map.name.clone(), map.grid);
+        let shipped = evaluation_set(&name, &world).unwrap();
+        assert_eq!(shipped.len(), 10, "{name}");
+        assert_eq!(shipped, course_pairs(&world, 10, EVALUATION_SEED).unwrap(), "{name}: redrawn");
+        for pair in &shipped {
+            assert_eq!(
+                (pair.start[0], pair.start[2], pair.target[0]),
+                (posts::START_X, 0.0, posts::TARGET_X)
+            );
+            assert!((pair.target[0] - pair.start[0] - 10.0).abs() < 1e-12);
+            assert!(
+                world.is_spawnable(pair.start[0], pair.start[1])
+                    && world.is_spawnable(pair.target[0], pair.target[1])
+            );
+            assert!(!collides(world.caster(), pair.start[0], pair.start[1]));
         }
     }
 }

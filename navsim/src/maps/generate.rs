@@ -9,11 +9,13 @@
 //! - `clutter`: free-standing thin walls, noisy blobs, discs and boxes, each kept 0.8 m from
 //!   everything else;
 //! - `maze`: a perfect maze (randomised depth-first search) on a lattice of 1.6-2.5 m cells,
-//!   with some extra walls removed to make loops.
+//!   with some extra walls removed to make loops;
+//! - `posts`: obstacle courses of thin posts between two walls ([`super::posts`]), passable
+//!   for the Kobuki's footprint with gaps of 0.45-1.2 m.
 
 use super::draw::{Shape, border, fill};
 use super::procedural::{Area, Dice, Partition, Placer, RoomRules, noisy_blob, partition};
-use super::{Map, buildings, slam};
+use super::{Map, buildings, posts, slam};
 use crate::sim::{Cell, Grid};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
@@ -42,11 +44,13 @@ pub enum Family {
     Warehouse,
     /// An open industrial hall with thin pillars and machines; as a SLAM map.
     Hall,
+    /// An obstacle course: a field of thin posts between two walls.
+    Posts,
 }
 
 impl Family {
     /// Every family.
-    pub const ALL: [Family; 7] = [
+    pub const ALL: [Family; 8] = [
         Family::Rooms,
         Family::Clutter,
         Family::Maze,
@@ -54,6 +58,7 @@ impl Family {
         Family::Shop,
         Family::Warehouse,
         Family::Hall,
+        Family::Posts,
     ];
 
     /// The family's name, as on the command line.
@@ -66,6 +71,7 @@ impl Family {
             Family::Shop => "shop",
             Family::Warehouse => "warehouse",
             Family::Hall => "hall",
+            Family::Posts => "posts",
         }
     }
 
@@ -78,7 +84,8 @@ impl Family {
 /// The map of `family` for `seed`, named `<family>-<seed>`, at 5 cm. Rooms, clutter and maze
 /// are 10 m x 10 m, spanning [-5, 5] in x and y, closed by outer walls; the building families
 /// ([`super::buildings`]) are 10-32 m buildings centred on the origin in unknown space, with
-/// SLAM artefacts ([`super::slam`]).
+/// SLAM artefacts ([`super::slam`]); a posts course is a 14 m x 5 m corridor centred on the
+/// origin ([`super::posts`]).
 pub fn generate(family: Family, seed: u64) -> Map {
     let mut dice = Dice::new(seed, family as u64);
     let square = || {
@@ -101,6 +108,7 @@ pub fn generate(family: Family, seed: u64) -> Map {
         Family::Shop => building(buildings::shop, &mut dice),
         Family::Warehouse => building(buildings::warehouse, &mut dice),
         Family::Hall => building(buildings::hall, &mut dice),
+        Family::Posts => posts::course(&mut dice, RESOLUTION),
     };
     Map::from_grid(format!("{}-{seed}", family.name()), grid)
 }

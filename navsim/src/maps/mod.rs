@@ -15,6 +15,7 @@ pub mod image;
 mod load;
 mod meta;
 pub mod occupancy;
+pub mod posts;
 mod procedural;
 pub mod render;
 pub mod save;

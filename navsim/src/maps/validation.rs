@@ -28,9 +28,26 @@ pub fn is_validation(name: &str) -> bool {
     names().iter().any(|n| n == name)
 }
 
-/// `maps` with [`ALIAS`] replaced by the validation maps' names.
+/// The word that stands for the held-out obstacle courses (`--maps post-fields`).
+pub const POST_FIELDS_ALIAS: &str = "post-fields";
+/// Courses in the held-out post-field set.
+pub const POST_FIELDS: u64 = 10;
+
+/// The held-out obstacle courses' names: `posts-9001`, ..., `posts-9010`, each with 10 fixed
+/// pairs shipped in `maps/pairs/` (drawn by [`crate::pairs::course_pairs`]).
+pub fn post_field_names() -> Vec<String> {
+    (FIRST_SEED..FIRST_SEED + POST_FIELDS).map(|s| format!("{}-{s}", Family::Posts.name())).collect()
+}
+
+/// `maps` with [`ALIAS`] and [`POST_FIELDS_ALIAS`] replaced by their maps' names.
 pub fn expand(maps: &[String]) -> Vec<String> {
-    maps.iter().flat_map(|m| if m == ALIAS { names() } else { vec![m.clone()] }).collect()
+    maps.iter()
+        .flat_map(|m| match m.as_str() {
+            ALIAS => names(),
+            POST_FIELDS_ALIAS => post_field_names(),
+            _ => vec![m.clone()],
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -46,5 +63,10 @@ mod tests {
             ("maze", "house-9001", "hall-9005")
         );
         assert!(is_validation("shop-9003") && !is_validation("shop-9000") && !is_validation("rooms-9001"));
+        let courses = expand(&[POST_FIELDS_ALIAS.into()]);
+        assert_eq!(
+            (courses.len(), courses[0].as_str(), courses[9].as_str()),
+            (10, "posts-9001", "posts-9010")
+        );
     }
 }

@@ -203,8 +203,9 @@ pub struct PairsArgs {
     #[arg(long, default_value_t = EVALUATION_SEED)]
     pub seed: u64,
     /// How pairs are drawn: `uniform` (the seed's episode sampler: 0.3 m clearance, start and
-    /// target in one region) or `building` (0.35 m clearance, both in the largest region, at
-    /// least 1 m apart: the building validation sets' rule).
+    /// target in one region), `building` (0.35 m clearance, both in the largest region, at
+    /// least 1 m apart: the building validation sets' rule) or `course` (a `posts` course's
+    /// start line and the target 10 m ahead).
     #[arg(long, value_enum, default_value = "uniform")]
     pub rule: PairRule,
     /// Output file (JSON lines {"start": [x, y, theta], "target": [x, y]}).
@@ -219,6 +220,8 @@ pub enum PairRule {
     Uniform,
     /// The building validation rule.
     Building,
+    /// A `posts` course: start on its start line, target 10 m ahead.
+    Course,
 }
 
 /// Writes evaluation pairs.
@@ -227,6 +230,7 @@ pub fn pairs(args: &PairsArgs) -> Result<(), Box<dyn std::error::Error>> {
     let pairs = match args.rule {
         PairRule::Uniform => generate(&world, args.count, args.seed)?,
         PairRule::Building => building_pairs(&world, args.count, args.seed)?,
+        PairRule::Course => navsim::pairs::course_pairs(&world, args.count, args.seed)?,
     };
     navsim::files::write_atomically(&args.out, to_json_lines(&pairs).as_bytes())
         .map_err(|e| format!("{}: {e}", args.out.display()))?;

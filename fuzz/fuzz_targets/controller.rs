@@ -3,10 +3,10 @@
 //! supervisor holds one.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use policy_core::Policy;
 use controller::{Controller, State};
 use kobuki_protocol::BaseControl;
+use libfuzzer_sys::fuzz_target;
+use policy_core::Policy;
 
 // A 38-8-6-2 int8 network (`trainer export --init he --hidden 8,6 --seed 7 --numeric int8`):
 // the controller logic is what is fuzzed, and a small network keeps each run fast.
@@ -31,16 +31,19 @@ fuzz_target!(|data: &[u8]| {
             1 => controller.on_laser_bytes(chunk, now),
             2 => {
                 let goal = chunk.get(..8).map(|b| {
-                    [f32::from_le_bytes([b[0], b[1], b[2], b[3]]), f32::from_le_bytes([b[4], b[5], b[6], b[7]])]
+                    [
+                        f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+                        f32::from_le_bytes([b[4], b[5], b[6], b[7]]),
+                    ]
                 });
                 controller.set_goal(goal);
             }
             _ => {
                 now = now.saturating_add(u64::from(*len) * 3);
-                if let Some(cycle) = controller.tick(now) {
-                    if cycle.stops.any() || cycle.state != State::Driving {
-                        assert_eq!(cycle.command, BaseControl::STOP);
-                    }
+                if let Some(cycle) = controller.tick(now)
+                    && (cycle.stops.any() || cycle.state != State::Driving)
+                {
+                    assert_eq!(cycle.command, BaseControl::STOP);
                 }
             }
         }

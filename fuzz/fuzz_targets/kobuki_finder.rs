@@ -2,8 +2,8 @@
 //! a valid checksum, every sub-payload walk terminates, and it accounts for every byte.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
 use kobuki_protocol::{Event, PacketFinder, Resync, checksum};
+use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     for resync in [Resync::Reference, Resync::Rescan] {

@@ -14,7 +14,9 @@ fuzz_target!(|data: &[u8]| {
             let (used, event) = decoder.push(rest);
             if let Some(Ok(Event::Scan(scan))) = event {
                 assert!(scan.ranges.len() <= 1081);
-                assert!(scan.ranges.iter().all(|r| r.is_nan() || *r == f32::INFINITY || (0.0..=60.0).contains(r)));
+                assert!(
+                    scan.ranges.iter().all(|r| r.is_nan() || *r == f32::INFINITY || (0.0..=60.0).contains(r))
+                );
             }
             assert!(used >= 1 && used <= rest.len());
             rest = &rest[used..];

@@ -19,10 +19,10 @@
 #![no_std]
 #![no_main]
 
-use cortex_m::peripheral::{SYST, syst::SystClkSource};
-use cortex_m_rt::entry;
 use controller::Controller;
 use core::mem::MaybeUninit;
+use cortex_m::peripheral::{SYST, syst::SystClkSource};
+use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprint, hprintln};
 use panic_semihosting as _;
 use policy_core::mlp::{DEFAULT_WIDTH, Workspace};
@@ -165,7 +165,8 @@ fn main() -> ! {
         }
     }
     // SAFETY: the only reference to CONTROLLER, taken once, in the single thread.
-    let controller = unsafe { &mut *core::ptr::addr_of_mut!(CONTROLLER) }.write(Controller::new(policy.clone()));
+    let controller =
+        unsafe { &mut *core::ptr::addr_of_mut!(CONTROLLER) }.write(Controller::new(policy.clone()));
     let mut rest = CYCLES;
     let mut answer = [0u8; 64];
     for k in 0..count {

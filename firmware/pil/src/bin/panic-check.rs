@@ -55,7 +55,10 @@ fn main() -> ! {
                 if let Some(cycle) = controller.tick(now) {
                     // SAFETY: as above.
                     unsafe {
-                        core::ptr::write_volatile(core::ptr::addr_of_mut!(INPUT).cast::<u8>(), cycle.state.code())
+                        core::ptr::write_volatile(
+                            core::ptr::addr_of_mut!(INPUT).cast::<u8>(),
+                            cycle.state.code(),
+                        )
                     };
                 }
             }

@@ -323,16 +323,15 @@ impl Detour {
             let angle = c.first_beam + k as f32 * c.increment;
             blocking.then(|| (range, [c.laser_offset + range * libm::cosf(angle), range * libm::sinf(angle)]))
         };
-        let Some((mut last_range, start)) = point(k0) else { return by_bearing };
+        let Some(start) = point(k0) else { return by_bearing };
         // The end reached walking one way (`step` +1: counter-clockwise, the obstacle's left
         // end as the robot sees it).
-        let mut end_of = |step: isize| {
-            let (mut k, mut end) = (k0, start);
-            last_range = point(k0).map_or(0.0, |(r, _)| r);
+        let end_of = |step: isize| {
+            let (mut k, (mut last_range, mut end)) = (k0, start);
             while let Some(next) = k.checked_add_signed(step).filter(|&k| k < n) {
                 match point(next) {
                     Some((range, p)) if libm::fabsf(range - last_range) < 2.0 * c.radius => {
-                        (k, end, last_range) = (next, p, range);
+                        (k, last_range, end) = (next, range, p);
                     }
                     _ => break,
                 }
@@ -346,8 +345,8 @@ impl Detour {
     }
 
     /// One pass over the scan: the nearest return on `side` (bearing from the robot centre on
-    /// that side) within reach of the boundary, and how far the footprint can drive straight ahead and along the unit vector `towards`
-    /// (robot frame) before it meets a return.
+    /// that side) within reach of the boundary, and how far the footprint can drive straight
+    /// ahead and along the unit vector `towards` (robot frame) before it meets a return.
     fn view(&self, scan: &[f32], side: Side, towards: [f32; 2]) -> View {
         let c = &self.config;
         let r = c.radius;

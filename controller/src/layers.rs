@@ -167,17 +167,6 @@ impl Layers {
         self.safety_field = field;
     }
 
-    /// Replaces the detour (`None`: off); refused, leaving it as it was, if it cannot be used.
-    pub fn set_detour(&mut self, detour: Option<DetourConfig>) -> Result<(), DetourConfigError> {
-        self.detour = detour.map(Detour::new).transpose()?;
-        Ok(())
-    }
-
-    /// Turns the rear limit on or off.
-    pub fn set_rear_limit(&mut self, on: bool) {
-        self.rear_limit = on;
-    }
-
     /// Starts the detour's and the escape's history (and the escape's noise) over: for a new
     /// goal.
     pub fn reset(&mut self) {

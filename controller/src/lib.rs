@@ -34,7 +34,6 @@ pub mod layers;
 pub mod safety;
 pub mod supervisor;
 
-use detour::{DetourConfig, DetourConfigError};
 use escape::{EscapeConfig, EscapeConfigError};
 use kobuki_protocol::{
     self as kobuki, BaseControl, Command, Event as KobukiEvent, Feedback, Odometry, PacketFinder, Pose2D,
@@ -201,17 +200,6 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
     /// cannot be used are refused and the escape stays as it was.
     pub fn set_escape(&mut self, escape: Option<EscapeConfig>) -> Result<(), EscapeConfigError> {
         self.layers.set_escape(escape)
-    }
-
-    /// Sets the detour's parameters, or turns it off (`None`); parameters that cannot be
-    /// used are refused and the detour stays as it was.
-    pub fn set_detour(&mut self, detour: Option<DetourConfig>) -> Result<(), DetourConfigError> {
-        self.layers.set_detour(detour)
-    }
-
-    /// Turns the rear limit on or off.
-    pub fn set_rear_limit(&mut self, on: bool) {
-        self.layers.set_rear_limit(on);
     }
 
     /// Replaces every layer by those of `config`; a configuration that cannot be used is

@@ -87,6 +87,11 @@ pub fn padded_distances(
     (0..width * height).map(|c| field.at((c % width + pad) as i64, (c / width + pad) as i64)).collect()
 }
 
+/// Cells [`padded_distances`] transforms for a `width` x `height` window padded by `pad`.
+pub fn padded_cells(width: usize, height: usize, pad: usize) -> usize {
+    (width + 2 * pad) * (height + 2 * pad)
+}
+
 /// Calls `visit` on the cells of the Bresenham line from `from` to `to`, the last one
 /// excluded (costmap_2d's `raytraceLine`: the cell of a return is not cleared), until
 /// `visit` returns false. Returns how many cells were visited.
@@ -307,9 +312,19 @@ impl RollingCostmap {
         self.inflate();
     }
 
+    /// The padding of the inflation's distance transform: one cell beyond its reach.
+    fn inflation_pad(&self) -> usize {
+        self.inflation.cell_radius(self.resolution) + 1
+    }
+
+    /// Cells the inflation's distance transform covers, every period.
+    pub fn inflation_transform_cells(&self) -> usize {
+        padded_cells(self.width, self.height, self.inflation_pad())
+    }
+
     /// Recomputes the distance to the nearest obstacle cell and the cost of every cell.
     fn inflate(&mut self) {
-        let pad = self.inflation.cell_radius(self.resolution) + 1;
+        let pad = self.inflation_pad();
         let marks = &self.marks;
         self.distance =
             padded_distances(self.width, self.height, self.resolution, pad, |c| marks[c] == Mark::Obstacle);

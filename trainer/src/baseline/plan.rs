@@ -9,7 +9,7 @@
 //! distance to the target. (A TurtleBot without a map is run with a global costmap large
 //! enough to hold the goal; this is what such a costmap gives outside the sensor's reach.)
 
-use super::costmap::{INSCRIBED_INFLATED_OBSTACLE, RollingCostmap, padded_distances};
+use super::costmap::{INSCRIBED_INFLATED_OBSTACLE, RollingCostmap, padded_cells, padded_distances};
 use crate::expert::global::NavigationFunction;
 use crate::expert::local::Guide;
 
@@ -26,6 +26,7 @@ pub struct GlobalPlan {
     path: Vec<[f64; 2]>,
     origin: [f64; 2],
     width: usize,
+    height: usize,
     resolution: f64,
     path_distance: Vec<f32>,
 }
@@ -64,16 +65,27 @@ impl GlobalPlan {
                 on_path[c] = true;
             }
         }
-        // Exact up to half the window beyond its border: far more than a roll-out reaches.
-        let pad = width.max(height) / 2;
-        let path_distance = padded_distances(width, height, resolution, pad, |c| on_path[c]);
-        Some(GlobalPlan { navigation, path, origin, width, resolution, path_distance })
+        let path_distance =
+            padded_distances(width, height, resolution, path_pad(width, height), |c| on_path[c]);
+        Some(GlobalPlan { navigation, path, origin, width, height, resolution, path_distance })
+    }
+
+    /// Cells the path-distance transform of a plan on `costmap` covers.
+    pub fn transform_cells(costmap: &RollingCostmap) -> usize {
+        let (width, height) = costmap.size();
+        padded_cells(width, height, path_pad(width, height))
     }
 
     /// The path from the robot's cell, cell centres in the map frame.
     pub fn path(&self) -> &[[f64; 2]] {
         &self.path
     }
+}
+
+/// The padding of the path-distance transform: exact up to half the window beyond its border,
+/// far more than a roll-out reaches.
+fn path_pad(width: usize, height: usize) -> usize {
+    width.max(height) / 2
 }
 
 /// The border cells on the sides of the window that face an outside target, each starting at
@@ -120,10 +132,9 @@ impl Guide for Following<'_> {
 
     fn path_distance(&self, point: [f64; 2]) -> f64 {
         let plan = self.plan;
-        let height = plan.path_distance.len() / plan.width;
         let i = ((point[0] - plan.origin[0]) / plan.resolution).floor();
         let j = ((point[1] - plan.origin[1]) / plan.resolution).floor();
-        if i < 0.0 || j < 0.0 || i >= plan.width as f64 || j >= height as f64 {
+        if i < 0.0 || j < 0.0 || i >= plan.width as f64 || j >= plan.height as f64 {
             return f64::INFINITY;
         }
         f64::from(plan.path_distance[j as usize * plan.width + i as usize])

@@ -156,10 +156,8 @@ pub fn bench_baseline(params: &Checked, policy: &Policy<'_>, maps: Vec<(World, V
     let costmap = crate::baseline::costmap::RollingCostmap::new(&p);
     let (w, h) = costmap.size();
     let cells = (w * h) as f64;
-    let pad = |cells: usize| (w + 2 * cells) as f64 * (h + 2 * cells) as f64;
-    let inflation_pad = (p.inflation_radius / p.resolution).ceil() as usize + 1;
-    let inflation = pad(inflation_pad);
-    let path_transform = pad(w.max(h) / 2);
+    let inflation = costmap.inflation_transform_cells() as f64;
+    let path_transform = crate::baseline::plan::GlobalPlan::transform_cells(&costmap) as f64;
     let rollout = (dwa.samples.0 * dwa.samples.1) as f64 * (dwa.horizon / dwa.dt).round();
     let plans_per_step = totals.plans as f64 / steps as f64;
     let mean_work = Work {

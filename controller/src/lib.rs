@@ -162,6 +162,9 @@ pub struct Controller<'p, const WIDTH: usize = DEFAULT_WIDTH> {
     goal: Option<[f32; 2]>,
     /// The command of the last cycle, before the supervisor's veto.
     command: BaseControl,
+    /// The (v, omega) the last cycle sent after every layer ([`Action::STOP`] unless it
+    /// drove): the previous command a policy that reads it is given.
+    sent: Action,
     state: State,
     next_cycle_ms: Option<u64>,
     counters: Counters,
@@ -185,6 +188,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             scan: [f32::NAN; BEAMS],
             goal: None,
             command: BaseControl::STOP,
+            sent: Action::STOP,
             state: State::Idle,
             next_cycle_ms: None,
             counters: Counters::default(),
@@ -320,11 +324,12 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         let mut safety = None;
         let (mut escaping, mut detouring, mut reverse_limited) = (false, false, false);
         self.command = BaseControl::STOP;
+        let previous = core::mem::replace(&mut self.sent, Action::STOP);
         self.state = match (relative, distance) {
             (None, _) => State::Idle,
             (_, Some(d)) if d < GOAL_TOLERANCE_M => State::GoalReached,
             _ if stops.any() => State::SafetyStop,
-            (Some(target), _) => match self.policy.step(&self.scan, target, &mut self.workspace) {
+            (Some(target), _) => match self.policy.step(&self.scan, target, previous, &mut self.workspace) {
                 Ok((a, _report)) => {
                     let layered = self.layers.apply(&self.scan, [target.x, target.y], a.v, a.omega);
                     if layered.escaping {
@@ -343,6 +348,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
                     (escaping, detouring, reverse_limited, safety) =
                         (layered.escaping, layered.detouring, layered.reverse_limited, layered.safety);
                     self.command = kobuki::velocity_commands(f64::from(layered.v), f64::from(layered.omega));
+                    self.sent = Action { v: layered.v, omega: layered.omega };
                     action = Some(a);
                     State::Driving
                 }

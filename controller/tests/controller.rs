@@ -182,3 +182,73 @@ fn a_policy_that_stands_still_gets_the_deadlock_escape_after_two_seconds() {
     let bad = controller::escape::EscapeConfig { window: 0, ..controller::escape::EscapeConfig::KOBUKI };
     assert!(c.set_escape(Some(bad)).is_err());
 }
+
+/// A 40-2-2 f32 network that reads its previous command (v in [0, 0.7], omega in [-1.5, 1.5]):
+/// hidden unit j is tanh of input 38 + j (the previous v, then omega, each mapped onto [-1, 1]),
+/// output j is tanh of hidden unit j, so each output is tanh(tanh(its previous value)).
+fn echo_policy() -> Vec<u8> {
+    let ranges = [ActionRange { lo: 0.0, hi: 0.7 }, ActionRange { lo: -1.5, hi: 1.5 }];
+    let header = Header {
+        numeric: NumericKind::F32,
+        layer_sizes: [40u16, 2, 2].into_iter().collect(),
+        hidden_activation: Activation::Tanh,
+        observation: ObsConfig::PAPER.with_previous_command(ranges),
+        actions: ranges,
+        input_scale: 1.0,
+        provenance: Provenance {
+            model: "echo",
+            recipe: "test",
+            iterations: 0,
+            seed: 0,
+            git_commit: "unknown",
+        },
+    };
+    let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let mut w0 = vec![0.0f32; 2 * 40];
+    (w0[38], w0[40 + 39]) = (1.0, 1.0);
+    let (w0, b0, w1, b1) = (f32s(&w0), f32s(&[0.0; 2]), f32s(&[1.0, 0.0, 0.0, 1.0]), f32s(&[0.0; 2]));
+    let layers = [
+        LayerRecord { weights: &w0, bias: &b0, weight_scales: &[], requant: &[], output_scale: 1.0 },
+        LayerRecord { weights: &w1, bias: &b1, weight_scales: &[], requant: &[], output_scale: 1.0 },
+    ];
+    let mut out = vec![0; encoded_len(&header, &layers).unwrap()];
+    encode(&header, &layers, &mut out).unwrap();
+    out
+}
+
+#[test]
+fn a_policy_that_reads_its_previous_command_is_given_the_last_one_sent_and_a_stop_after_a_stop() {
+    // The echo network in f64: the previous (v, omega) -> the next, through [-1, 1].
+    let next = |(v, w): (f64, f64)| {
+        let (tv, tw) = ((2.0 * v / 0.7 - 1.0).tanh().tanh(), (w / 1.5).tanh().tanh());
+        (0.7 * (tv + 1.0) / 2.0, 1.5 * tw)
+    };
+    let weights = echo_policy();
+    let mut c: Controller<'_> = Controller::new(Policy::from_bytes(&weights).unwrap());
+    c.set_layers(controller::layers::LayerConfig::OFF).unwrap();
+    c.set_goal(Some([3.0, 0.0]));
+    let mut out = [0u8; 256];
+    let mut expected = next((0.0, 0.0));
+    let mut states = Vec::new();
+    for k in 0..9u64 {
+        let now = k * PERIOD_MS;
+        if !(3..=5).contains(&k) {
+            // No scan in periods 3-5: a stale-scan stop once the last is more than two periods
+            // old (period 5), after which the previous command is (0, 0).
+            c.on_laser_bytes(&scan_message(), now);
+        }
+        c.on_kobuki_bytes(&feedback(now as u16, 0, (0, 0)), now, &mut out);
+        let cycle = c.tick(now).unwrap();
+        states.push(cycle.state);
+        if cycle.state == State::SafetyStop {
+            expected = next((0.0, 0.0));
+            continue;
+        }
+        let a = cycle.action.unwrap();
+        assert!((f64::from(a.v) - expected.0).abs() < 1e-6, "period {k}: v {} vs {}", a.v, expected.0);
+        assert!((f64::from(a.omega) - expected.1).abs() < 1e-6, "period {k}: omega {}", a.omega);
+        expected = next((f64::from(a.v), f64::from(a.omega)));
+    }
+    let stopped: Vec<bool> = states.iter().map(|&s| s == State::SafetyStop).collect();
+    assert_eq!(stopped, [false, false, false, false, false, true, false, false, false]);
+}

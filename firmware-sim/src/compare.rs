@@ -75,7 +75,7 @@ pub fn compare(
     let len = rh.observation.observation_len();
     let (mut sum, mut max) = ([0.0f64; 2], [0.0f64; 2]);
     for (i, sample) in samples.iter().enumerate() {
-        obs::observe(&rh.observation, &sample.scan, sample.target, &mut observation)
+        obs::observe(&rh.observation, &sample.scan, sample.target, sample.previous, &mut observation)
             .map_err(|e| CompareError::Step(i, e.into()))?;
         let input = &observation[..len];
         let a = reference.act(input, &mut ws).map_err(|e| CompareError::Step(i, e.into()))?;

@@ -1,5 +1,7 @@
 //! `firmware-sim infer`: one JSON line `{"scan": [...], "target": [x, y]}` in, one JSON line
-//! `{"v": ..., "w": ..., "obs": [...]}` out, through exactly the code the firmware runs.
+//! `{"v": ..., "w": ..., "obs": [...]}` out, through exactly the code the firmware runs. A
+//! policy that reads its previous command (`policy_core::obs::ObsConfig::previous_command`)
+//! needs it in the line as `"previous": [v, w]`; for the others the key may be left out.
 //!
 //! Scan values are numbers in metres; since JSON has no NaN or infinities, `null` stands for
 //! NaN and the strings `"inf"`, `"-inf"` and `"nan"` for themselves, so that scans recorded
@@ -7,7 +9,7 @@
 //! `{"line": N, "error": "..."}` (N counted from 1) and the run goes on.
 
 use policy_core::mlp::DefaultWorkspace;
-use policy_core::{Policy, Target};
+use policy_core::{Action, Policy, Target};
 use serde_json::{Value, json};
 use std::io::{self, BufRead, Write};
 
@@ -18,6 +20,8 @@ pub struct Request {
     pub scan: Vec<f32>,
     /// Target in the robot frame.
     pub target: Target,
+    /// The command sent in the previous period, when the line gives one.
+    pub previous: Option<Action>,
 }
 
 fn range_value(v: &Value, index: usize) -> Result<f32, String> {
@@ -49,10 +53,19 @@ pub fn parse_request(line: &str, expected_beams: usize) -> Result<Request, Strin
     let [x, y] = target.as_slice() else {
         return Err(format!("target has {} values, expected 2 (x forward, y left)", target.len()));
     };
-    let coordinate = |v: &Value, name: &str| {
-        v.as_f64().map(|c| c as f32).ok_or_else(|| format!("target {name} is not a number"))
+    let number =
+        |v: &Value, name: &str| v.as_f64().map(|c| c as f32).ok_or_else(|| format!("{name} is not a number"));
+    let previous = match value.get("previous") {
+        None => None,
+        Some(previous) => {
+            let list = previous.as_array().ok_or("\"previous\" is not an array")?;
+            let [v, w] = list.as_slice() else {
+                return Err(format!("previous has {} values, expected 2 (v, w)", list.len()));
+            };
+            Some(Action { v: number(v, "previous v")?, omega: number(w, "previous w")? })
+        }
     };
-    Ok(Request { scan, target: Target { x: coordinate(x, "x")?, y: coordinate(y, "y")? } })
+    Ok(Request { scan, target: Target { x: number(x, "target x")?, y: number(y, "target y")? }, previous })
 }
 
 /// The JSON answer for one request.
@@ -61,8 +74,18 @@ pub fn answer(
     request: &Request,
     workspace: &mut DefaultWorkspace,
 ) -> Result<Value, String> {
-    let (action, _report) =
-        policy.step(&request.scan, request.target, workspace).map_err(|e| format!("no action: {e}"))?;
+    let reads_previous = policy.model().header().observation.previous_command.is_some();
+    let previous = match request.previous {
+        Some(previous) => previous,
+        None if reads_previous => {
+            return Err("this policy reads its previous command: give \"previous\": [v, w]".into());
+        }
+        // Not read by this policy's observation.
+        None => Action::STOP,
+    };
+    let (action, _report) = policy
+        .step(&request.scan, request.target, previous, workspace)
+        .map_err(|e| format!("no action: {e}"))?;
     let len = policy.model().header().observation.observation_len();
     Ok(
         json!({ "v": action.v, "w": action.omega, "obs": workspace.observation(len).ok_or("the observation is longer than the workspace")? }),

@@ -122,11 +122,12 @@ pub struct PilReport {
     pub within_budget: bool,
 }
 
-/// The embedded inputs: u32 count, then per sample 1080 f32 ranges and the f32 target.
+/// The embedded inputs: u32 count, then per sample 1080 f32 ranges, the f32 target (x, y) and
+/// the f32 previous command (v, omega).
 pub fn encode_inputs(samples: &[Sample]) -> Vec<u8> {
     let mut bytes = (samples.len() as u32).to_le_bytes().to_vec();
     for s in samples {
-        for r in s.scan.iter().chain([&s.target.x, &s.target.y]) {
+        for r in s.scan.iter().chain([&s.target.x, &s.target.y, &s.previous.v, &s.previous.omega]) {
             bytes.extend_from_slice(&r.to_le_bytes());
         }
     }
@@ -317,8 +318,9 @@ fn host_outputs(weights: &[u8], samples: &[Sample]) -> Result<Vec<(u32, u32)>, C
     samples
         .iter()
         .map(|s| {
-            let (a, _) =
-                policy.step(&s.scan, s.target, &mut ws).map_err(|e| err(format!("host step: {e}")))?;
+            let (a, _) = policy
+                .step(&s.scan, s.target, s.previous, &mut ws)
+                .map_err(|e| err(format!("host step: {e}")))?;
             Ok((a.v.to_bits(), a.omega.to_bits()))
         })
         .collect()
@@ -451,9 +453,11 @@ mod tests {
     fn inputs_layout() {
         let samples = synthetic::samples(2, 3);
         let bytes = encode_inputs(&samples);
-        assert_eq!(bytes.len(), 4 + 2 * 4 * 1082);
+        assert_eq!(bytes.len(), 4 + 2 * 4 * 1084);
         assert_eq!(&bytes[..4], &2u32.to_le_bytes());
-        let x = f32::from_le_bytes(bytes[4 + 4 * 1080..4 + 4 * 1081].try_into().unwrap());
-        assert_eq!(x, samples[0].target.x);
+        let at = |i: usize| f32::from_le_bytes(bytes[4 + 4 * i..8 + 4 * i].try_into().unwrap());
+        assert_eq!(at(1080), samples[0].target.x);
+        assert_eq!(at(1083), samples[0].previous.omega);
+        assert_eq!(at(1084 + 1082), samples[1].previous.v);
     }
 }

@@ -3,7 +3,7 @@
 //! them analytically in f64. These are the "realistic observations" on which the int8 path is
 //! judged until the simulator can record real episodes.
 
-use policy_core::Target;
+use policy_core::{Action, Target};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
@@ -131,19 +131,29 @@ impl Scene {
     }
 }
 
-/// One synthetic sample: a scan and a target in the robot frame.
+/// One synthetic sample: a scan, a target in the robot frame and the previous command.
 #[derive(Clone, Debug)]
 pub struct Sample {
     /// 1080 ranges, metres.
     pub scan: Vec<f32>,
     /// Target, robot frame.
     pub target: Target,
+    /// The command sent in the period before (read only by a policy whose observation has
+    /// `previous_command`).
+    pub previous: Action,
 }
 
+/// Added to the seed for the previous commands' stream, so that the scans and targets of a
+/// seed do not depend on whether commands are drawn.
+const COMMAND_STREAM: u64 = 0xC0DE_0F0F;
+
 /// `count` samples from `seed`: a new room every 10 samples, the robot placed uniformly in free
-/// space with a uniform heading, the target at a uniform bearing and a distance of 0.1-12 m.
+/// space with a uniform heading, the target at a uniform bearing and a distance of 0.1-12 m,
+/// the previous command uniform over v in [-0.2, 0.9] m/s and omega in [-pi/2, pi/2] rad/s
+/// (the widest policy ranges, `trainer/src/architecture.rs`) from a stream of its own.
 pub fn samples(count: usize, seed: u64) -> Vec<Sample> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut commands = ChaCha8Rng::seed_from_u64(seed ^ COMMAND_STREAM);
     let mut scene = Scene::default();
     (0..count)
         .map(|i| {
@@ -161,7 +171,11 @@ pub fn samples(count: usize, seed: u64) -> Vec<Sample> {
             let (distance, bearing) = (rng.random_range(0.1..12.0f64), rng.random_range(-PI..PI));
             let target =
                 Target { x: (distance * bearing.cos()) as f32, y: (distance * bearing.sin()) as f32 };
-            Sample { scan: scene.scan(pose), target }
+            let previous = Action {
+                v: commands.random_range(-0.2..0.9),
+                omega: commands.random_range(-core::f32::consts::FRAC_PI_2..core::f32::consts::FRAC_PI_2),
+            };
+            Sample { scan: scene.scan(pose), target, previous }
         })
         .collect()
 }

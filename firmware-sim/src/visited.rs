@@ -29,13 +29,13 @@ pub fn visited_states(
         for pair in pairs.iter().take(episodes) {
             env.reset_to(0, pair.start, pair.target);
             loop {
-                let target = env.relative_target();
+                let (target, previous) = (env.relative_target(), env.previous_command());
                 let scan = env.scan().to_vec();
-                let (v, omega) = match policy.step(&scan, target, &mut ws) {
+                let (v, omega) = match policy.step(&scan, target, previous, &mut ws) {
                     Ok((a, _)) => (f64::from(a.v), f64::from(a.omega)),
                     Err(_) => (0.0, 0.0),
                 };
-                samples.push(Sample { scan, target });
+                samples.push(Sample { scan, target, previous });
                 if env.step(v, omega).outcome.is_some() {
                     break;
                 }

@@ -30,7 +30,8 @@ fn exercise(bytes: &[u8]) {
     let config = policy.model().header().observation;
     let scan = vec![2.5f32; usize::from(config.scan_beams)];
     // A model that decodes must run (or refuse with a typed error) without panicking.
-    let _ = policy.step(&scan, policy_core::Target { x: 1.0, y: -0.5 }, &mut workspace);
+    let previous = policy_core::Action { v: 0.3, omega: -0.2 };
+    let _ = policy.step(&scan, policy_core::Target { x: 1.0, y: -0.5 }, previous, &mut workspace);
 }
 
 fuzz_target!(|data: &[u8]| {

@@ -174,14 +174,16 @@ fn episodes(args: &[String]) {
             stage.pose(pair.start);
             let mut state = stage.step(0.0, 0.0, 1);
             let mut outcome = "timeout";
+            let mut previous = policy_core::Action::STOP;
             for _ in 0..EVALUATION_TIMEOUT {
                 let [x, y, heading, _] = state;
                 let target = target_in_robot_frame([x, y, heading], pair.target);
                 let scan: Vec<f32> = stage.scan().iter().map(|&r| r as f32).collect();
-                let (v, w) = match policy.step(&scan, target, &mut ws) {
+                let (v, w) = match policy.step(&scan, target, previous, &mut ws) {
                     Ok((a, _)) => (f64::from(a.v), f64::from(a.omega)),
                     Err(_) => (0.0, 0.0),
                 };
+                previous = policy_core::Action { v: v as f32, omega: w as f32 };
                 state = stage.step(v, w, STAGE_UPDATES);
                 if tracing {
                     trace += &format!(

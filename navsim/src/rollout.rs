@@ -85,8 +85,8 @@ pub fn run_policy(
     let (mut poses, mut commands) = (vec![pair.start], Vec::new());
     let (mut interventions, mut escapes, mut detours, mut reverse_limits) = (0, 0, 0, 0);
     loop {
-        let target = env.relative_target();
-        let (v, w) = match policy.step(env.scan(), target, &mut ws) {
+        let (target, previous) = (env.relative_target(), env.previous_command());
+        let (v, w) = match policy.step(env.scan(), target, previous, &mut ws) {
             Ok((a, _)) => match layers.as_mut() {
                 Some(layers) => {
                     let sent = layers(env.last_scan(), [target.x, target.y], a.v, a.omega);

@@ -156,10 +156,13 @@ fn the_c1000_cpo_policy_commands_what_it_commanded_in_stage() {
     let mut ws = policy_core::mlp::DefaultWorkspace::new();
     let steps = episode("episode-default-tm2-3.jsonl");
     let mut close = 0;
+    // Stage's own previous command (this network does not read it; one that did would).
+    let mut previous = policy_core::Action::STOP;
     for (pose, [v, w], _, _) in &steps {
         laser.scan(world.caster(), *pose, &mut ranges);
         let relative = navsim::sim::env::target_in_robot_frame(*pose, target);
-        let (action, _) = policy.step(&ranges, relative, &mut ws).unwrap();
+        let (action, _) = policy.step(&ranges, relative, previous, &mut ws).unwrap();
+        previous = policy_core::Action { v: *v as f32, omega: *w as f32 };
         close +=
             usize::from((f64::from(action.v) - v).abs() < 0.05 && (f64::from(action.omega) - w).abs() < 0.05);
     }

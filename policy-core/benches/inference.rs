@@ -9,7 +9,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use policy_core::mlp::DefaultWorkspace;
-use policy_core::obs::{ObsConfig, observe};
+use policy_core::obs::{Action, ObsConfig, observe};
 use policy_core::{Policy, Target};
 use std::hint::black_box;
 
@@ -33,11 +33,13 @@ fn inference(c: &mut Criterion) {
     let scan = corridor_scan();
     let target = Target { x: 3.0, y: 0.5 };
     let mut observation = [0.0f32; 38];
-    observe(&ObsConfig::PAPER, &scan, target, &mut observation).unwrap();
+    observe(&ObsConfig::PAPER, &scan, target, Action::STOP, &mut observation).unwrap();
     eprintln!("workspace: {} bytes (static)", std::mem::size_of::<DefaultWorkspace>());
 
     c.bench_function("observe (1080 beams -> 38 values)", |b| {
-        b.iter(|| observe(&ObsConfig::PAPER, black_box(&scan), target, &mut observation).unwrap())
+        b.iter(|| {
+            observe(&ObsConfig::PAPER, black_box(&scan), target, Action::STOP, &mut observation).unwrap()
+        })
     });
     let mut group = c.benchmark_group("policy step");
     for (name, file) in [("f32", F32_WEIGHTS), ("int8", INT8_WEIGHTS)] {

@@ -5,8 +5,10 @@
 //! controller and inside the host trainer, so that training and deployment share one
 //! implementation of every step that touches the data:
 //!
-//! - [`obs`]: 1080-beam laser scan + relative target -> the 38-value observation
-//!   (min-pooling into sectors, normalisation to [-1, 1], the rules for bad readings);
+//! - [`obs`]: 1080-beam laser scan + relative target (+ the previous command) -> the 38- (40-)
+//!   value observation (min-pooling into sectors, normalisation to [-1, 1], the rules for bad
+//!   readings);
+//! - [`action`]: the (v, omega) command and the ranges the network's outputs map to;
 //! - [`frame`]: the one framing (magic, version, length, CRC-32) of the weights, demonstration
 //!   and checkpoint files;
 //! - [`weights`]: the postcard weights file (header, layers, CRC-32), decoded zero-copy from
@@ -32,6 +34,7 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod action;
 pub mod crc32;
 pub mod frame;
 pub mod mlp;

@@ -14,6 +14,12 @@
 //!   beyond `r_max` = 10 m).
 //! - The target (x forward, y left, metres, robot frame) becomes
 //!   `[atan2(y, x) / pi, 1 - 2 * min(|g|, cap) / cap]` and is appended: 36 + 2 = 38 values.
+//! - Only when the configuration has [`ObsConfig::previous_command`] (not in the paper): the
+//!   command sent in the previous period, (v, omega), each mapped onto [-1, 1] over its range
+//!   as the network's own output is ([`ActionRange::normalise`]), is appended: 40 values. The
+//!   virtual-to-real baseline the paper compares against feeds its previous velocities the
+//!   same way (Tai et al., IROS 2017, Sec. III-B), so that the network knows which way it was
+//!   already going. At the start of an episode and after a stop it is [`Action::STOP`].
 //!
 //! # Bad readings
 //!
@@ -38,13 +44,14 @@
 //! which raw codes mean "no return" (and may report them as `+inf`); the counts in
 //! [`ObsReport`] let the safety supervisor stop when too much of the scan is invalid.
 
+pub use crate::action::{Action, ActionRange};
 use serde::{Deserialize, Serialize};
 
 /// Distances below this are Hokuyo error codes, not measurements (SCIP 2.0 spec p.12, Table 4:
 /// UTM-30LX codes 1..5; the sensor's DMIN is 23 mm, so nothing real is reported below 20 mm).
 pub const HOKUYO_ERROR_CODE_LIMIT_M: f32 = 0.020;
 
-/// Longest observation (sectors + 2 target values) that [`observe`] writes.
+/// Longest observation (sectors + 2 target values + 2 command values) that [`observe`] writes.
 pub const MAX_OBSERVATION: usize = 64;
 
 /// How a scan and a target are turned into the policy's input. Stored in the weights header.
@@ -62,6 +69,9 @@ pub struct ObsConfig {
     pub range_max: f32,
     /// Target distance cap, metres (10; seed `--max_clip 10`).
     pub target_cap: f32,
+    /// The ranges of (v, omega) over which the previous command is read back as two more
+    /// inputs; `None` in the paper's layouts (weights format version 3 on).
+    pub previous_command: Option<[ActionRange; 2]>,
 }
 
 impl ObsConfig {
@@ -74,14 +84,20 @@ impl ObsConfig {
         sectors: 36,
         range_max: 10.0,
         target_cap: 10.0,
+        previous_command: None,
     };
 
     /// The V2R-style variant of the seed's `tai` architecture: 10 sectors of 18 deg.
     pub const V2R: ObsConfig = ObsConfig { sectors: 10, ..ObsConfig::PAPER };
 
-    /// Length of the observation vector: sectors + 2.
+    /// The paper's layout with the previous command over `ranges` as two more inputs.
+    pub const fn with_previous_command(self, ranges: [ActionRange; 2]) -> ObsConfig {
+        ObsConfig { previous_command: Some(ranges), ..self }
+    }
+
+    /// Length of the observation vector: sectors + 2, and 2 more with the previous command.
     pub const fn observation_len(&self) -> usize {
-        self.sectors as usize + 2
+        self.sectors as usize + 2 + if self.previous_command.is_some() { 2 } else { 0 }
     }
 
     /// Checks the configuration and returns the beam ranges it pools.
@@ -114,11 +130,48 @@ impl ObsConfig {
         if !(self.target_cap.is_finite() && self.target_cap > 0.0) {
             return Err(ObsConfigError::TargetCap);
         }
+        if let Some(index) = self.previous_command.and_then(|r| r.iter().position(|r| !r.is_valid())) {
+            return Err(ObsConfigError::CommandRange { index });
+        }
         Ok(PoolingPlan {
             first_beam: ((beams - pooled_beams) / 2) as usize,
             beams_per_sector: (pooled_beams / sectors) as usize,
             sectors: sectors as usize,
         })
+    }
+}
+
+/// [`ObsConfig`] as weights format versions 1-2 and demonstration files of versions 1-2
+/// stored it: today's fields without `previous_command`. Frozen, to read those files
+/// (postcard writes fields in order, without names); never change it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsConfigV2 {
+    /// [`ObsConfig::scan_beams`].
+    pub scan_beams: u16,
+    /// [`ObsConfig::scan_fov_deg`].
+    pub scan_fov_deg: u16,
+    /// [`ObsConfig::pooled_fov_deg`].
+    pub pooled_fov_deg: u16,
+    /// [`ObsConfig::sectors`].
+    pub sectors: u16,
+    /// [`ObsConfig::range_max`].
+    pub range_max: f32,
+    /// [`ObsConfig::target_cap`].
+    pub target_cap: f32,
+}
+
+impl From<ObsConfigV2> for ObsConfig {
+    /// Those versions knew only the paper's inputs: no previous command.
+    fn from(o: ObsConfigV2) -> Self {
+        ObsConfig {
+            scan_beams: o.scan_beams,
+            scan_fov_deg: o.scan_fov_deg,
+            pooled_fov_deg: o.pooled_fov_deg,
+            sectors: o.sectors,
+            range_max: o.range_max,
+            target_cap: o.target_cap,
+            previous_command: None,
+        }
     }
 }
 
@@ -146,6 +199,11 @@ pub enum ObsConfigError {
     RangeMax,
     /// `target_cap` is not a positive finite number.
     TargetCap,
+    /// A range of the previous command has a non-finite end or lo >= hi.
+    CommandRange {
+        /// 0 = v, 1 = omega.
+        index: usize,
+    },
 }
 
 /// The goal relative to the robot centre, robot frame: x forward, y left, metres.
@@ -179,7 +237,7 @@ pub enum ObsError {
         /// Beams given.
         found: usize,
     },
-    /// The output slice is shorter than `sectors + 2`.
+    /// The output slice is shorter than [`ObsConfig::observation_len`].
     OutputTooShort {
         /// Values needed.
         needed: usize,
@@ -203,6 +261,12 @@ impl core::fmt::Display for ObsConfigError {
             ObsConfigError::SectorCount => "the sectors do not split the pooled beams evenly (or exceed 62)",
             ObsConfigError::RangeMax => "range_max is not a positive finite number",
             ObsConfigError::TargetCap => "target_cap is not a positive finite number",
+            ObsConfigError::CommandRange { index: 0 } => {
+                "the previous command's v range is not finite with lo < hi"
+            }
+            ObsConfigError::CommandRange { .. } => {
+                "the previous command's omega range is not finite with lo < hi"
+            }
         })
     }
 }
@@ -254,13 +318,16 @@ fn normalise_distance(d: f32, cap: f32) -> f32 {
     1.0 - 2.0 * d.clamp(0.0, cap) / cap
 }
 
-/// Writes the observation for `scan` and `target` into `out[..config.observation_len()]`.
+/// Writes the observation for `scan`, `target` and the command sent in the previous period
+/// (read only by a configuration with [`ObsConfig::previous_command`]) into
+/// `out[..config.observation_len()]`.
 ///
 /// Runs in time linear in the pooled beams, allocates nothing and never panics.
 pub fn observe(
     config: &ObsConfig,
     scan: &[f32],
     target: Target,
+    previous: Action,
     out: &mut [f32],
 ) -> Result<ObsReport, ObsError> {
     let plan = config.plan()?;
@@ -274,7 +341,8 @@ pub fn observe(
     if !(target.x.is_finite() && target.y.is_finite()) {
         return Err(ObsError::TargetNotFinite);
     }
-    let (laser_out, target_out) = out.split_at_mut(plan.sectors);
+    let (laser_out, rest) = out.split_at_mut(plan.sectors);
+    let (target_out, command_out) = rest.split_at_mut(2);
 
     let pooled_beams = plan.sectors * plan.beams_per_sector;
     let pooled = scan
@@ -293,6 +361,12 @@ pub fn observe(
     for (slot, value) in target_out.iter_mut().zip([bearing, normalise_distance(distance, config.target_cap)])
     {
         *slot = value;
+    }
+    if let Some([v_range, omega_range]) = config.previous_command {
+        let command = [v_range.normalise(previous.v), omega_range.normalise(previous.omega)];
+        for (slot, value) in command_out.iter_mut().zip(command) {
+            *slot = value;
+        }
     }
     Ok(report)
 }
@@ -323,7 +397,7 @@ mod tests {
 
     fn observe_paper(scan: &[f32], target: Target) -> ([f32; 38], ObsReport) {
         let mut out = [0.0; 38];
-        let report = observe(&PAPER, scan, target, &mut out).unwrap();
+        let report = observe(&PAPER, scan, target, Action::STOP, &mut out).unwrap();
         (out, report)
     }
 
@@ -439,15 +513,18 @@ mod tests {
     fn bad_input_is_an_error_not_a_guess() {
         let mut out = [0.0f32; 38];
         assert_eq!(
-            observe(&PAPER, &[1.0; 1079], ahead(), &mut out),
+            observe(&PAPER, &[1.0; 1079], ahead(), Action::STOP, &mut out),
             Err(ObsError::ScanLength { expected: 1080, found: 1079 })
         );
         assert_eq!(
-            observe(&PAPER, &[1.0; 1080], ahead(), &mut [0.0; 37]),
+            observe(&PAPER, &[1.0; 1080], ahead(), Action::STOP, &mut [0.0; 37]),
             Err(ObsError::OutputTooShort { needed: 38, available: 37 })
         );
         for target in [Target { x: f32::NAN, y: 0.0 }, Target { x: 0.0, y: f32::INFINITY }] {
-            assert_eq!(observe(&PAPER, &[1.0; 1080], target, &mut out), Err(ObsError::TargetNotFinite));
+            assert_eq!(
+                observe(&PAPER, &[1.0; 1080], target, Action::STOP, &mut out),
+                Err(ObsError::TargetNotFinite)
+            );
         }
     }
 
@@ -457,7 +534,7 @@ mod tests {
         scan[180 + 72 * 4 + 71] = 2.0; // last beam of sector 4
         scan[180 + 72 * 5] = 3.0; // first beam of sector 5
         let mut out = [0.0f32; 12];
-        observe(&ObsConfig::V2R, &scan, ahead(), &mut out).unwrap();
+        observe(&ObsConfig::V2R, &scan, ahead(), Action::STOP, &mut out).unwrap();
         assert!((out[4] - 0.6).abs() < 1e-6 && (out[5] - 0.4).abs() < 1e-6);
         assert!(out[..4].iter().chain(&out[6..10]).all(|&s| s == -1.0));
     }
@@ -473,9 +550,57 @@ mod tests {
             (ObsConfig { range_max: 0.0, ..PAPER }, ObsConfigError::RangeMax),
             (ObsConfig { range_max: f32::NAN, ..PAPER }, ObsConfigError::RangeMax),
             (ObsConfig { target_cap: -1.0, ..PAPER }, ObsConfigError::TargetCap),
+            (
+                PAPER.with_previous_command([
+                    ActionRange { lo: 0.7, hi: 0.0 },
+                    ActionRange { lo: -1.0, hi: 1.0 },
+                ]),
+                ObsConfigError::CommandRange { index: 0 },
+            ),
+            (
+                PAPER.with_previous_command([
+                    ActionRange { lo: 0.0, hi: 0.7 },
+                    ActionRange { lo: -1.0, hi: f32::NAN },
+                ]),
+                ObsConfigError::CommandRange { index: 1 },
+            ),
         ];
         for (config, error) in bad {
             assert_eq!(config.plan(), Err(error), "{config:?}");
         }
+    }
+
+    #[test]
+    fn the_previous_command_follows_the_target_mapped_over_its_ranges() {
+        let ranges = [ActionRange { lo: 0.0, hi: 0.7 }, ActionRange { lo: -1.5, hi: 1.5 }];
+        let config = PAPER.with_previous_command(ranges);
+        assert_eq!(config.observation_len(), 40);
+        let mut scan = [30.0f32; 1080];
+        scan[540] = 2.0; // straight ahead: sector 18
+        let target = Target { x: 0.0, y: 3.0 };
+        // By hand: v 0.525 of [0, 0.7] is 2 * 0.75 - 1 = 0.5; omega -0.75 of [-1.5, 1.5] is -0.5;
+        // a reversing command reads as the bottom of v, a spin beyond the range as its top.
+        for (previous, expected) in [
+            (Action { v: 0.525, omega: -0.75 }, [0.5, -0.5]),
+            (Action::STOP, [-1.0, 0.0]),
+            (Action { v: -0.15, omega: 3.0 }, [-1.0, 1.0]),
+            (Action { v: f32::NAN, omega: f32::NEG_INFINITY }, [0.0, -1.0]),
+        ] {
+            let mut out = [9.0f32; 40];
+            observe(&config, &scan, target, previous, &mut out).unwrap();
+            let (paper, _) = observe_paper(&scan, target);
+            assert_eq!(out[..38], paper, "the first 38 values are the paper's");
+            for (k, e) in expected.iter().enumerate() {
+                assert!((out[38 + k] - e).abs() < 1e-6, "{previous:?}: {} vs {e}", out[38 + k]);
+            }
+        }
+        // The paper's layout never reads the command and leaves the slots after it alone.
+        let mut out = [9.0f32; 40];
+        observe(&PAPER, &scan, target, Action { v: 0.5, omega: 0.5 }, &mut out).unwrap();
+        assert_eq!(out[38..], [9.0, 9.0]);
+        assert_eq!(
+            observe(&config, &scan, target, Action::STOP, &mut [0.0; 39]),
+            Err(ObsError::OutputTooShort { needed: 40, available: 39 })
+        );
     }
 }

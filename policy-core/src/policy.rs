@@ -1,18 +1,10 @@
 //! A decoded model with its observation pipeline: scan and target in, (v, omega) out.
 
+pub use crate::action::Action;
 use crate::mlp::{InferError, Workspace, check_input, forward_f32};
 use crate::obs::{ObsError, ObsReport, Target, observe};
 use crate::quant::forward_int8;
 use crate::weights::{DecodeError, Model, NumericKind};
-
-/// A velocity command: the deterministic action (the mean of the trained Gaussian policy).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Action {
-    /// Linear velocity, m/s.
-    pub v: f32,
-    /// Angular velocity, rad/s, counter-clockwise positive.
-    pub omega: f32,
-}
 
 /// Why [`Policy::step`] produced no action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,16 +120,19 @@ impl<'a> Policy<'a> {
         Ok(Action { v: rv.denormalise(tv), omega: rw.denormalise(tw) })
     }
 
-    /// Builds the observation from `scan` and `target` into the workspace (see
+    /// Builds the observation from `scan`, `target` and the command sent in the previous
+    /// period (read only by models whose observation has
+    /// [`crate::obs::ObsConfig::previous_command`]) into the workspace (see
     /// [`Workspace::observation`]) and returns the action and what the scan contained.
     pub fn step<const WIDTH: usize>(
         &self,
         scan: &[f32],
         target: Target,
+        previous: Action,
         workspace: &mut Workspace<WIDTH>,
     ) -> Result<(Action, ObsReport), StepError> {
         let config = &self.model.header().observation;
-        let report = observe(config, scan, target, &mut workspace.observation)?;
+        let report = observe(config, scan, target, previous, &mut workspace.observation)?;
         let observation = workspace.observation;
         let len = config.observation_len();
         let observation = observation

@@ -119,11 +119,11 @@ fn wrong_magic_and_version_are_distinct() {
     file[0] = b'X';
     assert_eq!(Model::from_bytes(&file), Err(DecodeError::BadMagic { found: *b"XIPW" }));
     let mut file = Tiny::new().file();
-    file[4] = 3;
-    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 3, supported: 2 }));
+    file[4] = 4;
+    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 4, supported: 3 }));
     let mut file = Tiny::new().file();
     file[4] = 0;
-    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 0, supported: 2 }));
+    assert_eq!(Model::from_bytes(&file), Err(DecodeError::UnsupportedVersion { found: 0, supported: 3 }));
 }
 
 #[test]
@@ -156,7 +156,7 @@ fn trailing_bytes_after_crc_or_inside_body() {
     let start = body_offset(&file);
     let mut body = file[start..file.len() - 4].to_vec();
     body.push(7);
-    let mut framed = b"RIPW\x01".to_vec();
+    let mut framed = b"RIPW\x03".to_vec();
     let mut len = body.len();
     while len >= 0x80 {
         framed.push((len as u8 & 0x7F) | 0x80);

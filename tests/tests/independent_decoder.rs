@@ -8,6 +8,11 @@
 
 const F32_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/example-random-f32.postcard");
 const INT8_FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/example-random-int8.postcard");
+/// Version 3 files of the architecture that reads its previous command (40 inputs, 64-32).
+const COMMAND_F32_FILE: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/example-random-command-f32.postcard");
+const COMMAND_INT8_FILE: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/example-random-command-int8.postcard");
 const V1_INT8_FILE: &str =
     concat!(env!("CARGO_MANIFEST_DIR"), "/../policy-core/tests/data/v1-he-8-4-int8.postcard");
 
@@ -20,8 +25,9 @@ const SAMPLES: usize = 300;
 
 /// FORMAT.md §1: the ASCII bytes `RIPW`.
 const MAGIC: [u8; 4] = *b"RIPW";
-/// FORMAT.md §1: the versions this decoder knows (they differ only in §4's hidden tanh scale).
-const VERSIONS: std::ops::RangeInclusive<u64> = 1..=2;
+/// FORMAT.md §1: the versions this decoder knows (1 and 2 differ in §4's hidden tanh scale, 3
+/// adds §3's `observation.previous_command`).
+const VERSIONS: std::ops::RangeInclusive<u64> = 1..=3;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Numeric {
@@ -43,6 +49,8 @@ struct ObservationConfig {
     sectors: u16,
     range_max: f32,
     target_cap: f32,
+    /// Version 3: `[(lo, hi) of v, (lo, hi) of omega]` of the previous command, if read.
+    previous_command: Option<[(f32, f32); 2]>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -322,6 +330,19 @@ fn decode(file: &[u8]) -> Result<Model, DecodeError> {
         sectors: r.u16("observation.sectors")?,
         range_max: r.f32("observation.range_max")?,
         target_cap: r.f32("observation.target_cap")?,
+        previous_command: if version >= 3 {
+            // §2: an option is one tag byte, 0 (none) or 1 (some, then the value).
+            match r.take("observation.previous_command tag", 1)?[0] {
+                0 => None,
+                1 => Some([
+                    (r.f32("previous_command v lo")?, r.f32("previous_command v hi")?),
+                    (r.f32("previous_command omega lo")?, r.f32("previous_command omega hi")?),
+                ]),
+                tag => return Err(r.err("observation.previous_command", &format!("option tag {tag}"))),
+            }
+        } else {
+            None
+        },
     };
     let actions = [
         (r.f32("actions[0].lo")?, r.f32("actions[0].hi")?),
@@ -453,11 +474,17 @@ fn check_header(
     if p % sectors != 0 {
         return Err("P is not divisible by sectors".into());
     }
-    if sectors + 2 > 64 {
-        return Err("more than 62 sectors".into());
+    let inputs = sectors + 2 + if o.previous_command.is_some() { 2 } else { 0 };
+    if inputs > 64 {
+        return Err("more than 64 inputs".into());
     }
-    if u32::from(sizes[0]) != sectors + 2 {
-        return Err("layer_sizes[0] != sectors + 2".into());
+    if u32::from(sizes[0]) != inputs {
+        return Err("layer_sizes[0] != sectors + 2 (+ 2 with the previous command)".into());
+    }
+    for (lo, hi) in o.previous_command.into_iter().flatten() {
+        if !lo.is_finite() || !hi.is_finite() || lo >= hi {
+            return Err(format!("bad previous-command range [{lo}, {hi}]"));
+        }
     }
     if sizes[sizes.len() - 1] != 2 {
         return Err("the last layer size is not 2".into());
@@ -483,7 +510,7 @@ fn check_header(
 // ---------------------------------------------------------------------------------------------
 
 /// The observation of §4, in f64.
-fn observe_f64(o: &ObservationConfig, scan: &[f32], target: (f32, f32)) -> Vec<f64> {
+fn observe_f64(o: &ObservationConfig, scan: &[f32], target: (f32, f32), previous: (f32, f32)) -> Vec<f64> {
     let beams = usize::from(o.scan_beams);
     let p = beams * usize::from(o.pooled_fov_deg) / usize::from(o.scan_fov_deg);
     let start = (beams - p) / 2;
@@ -514,6 +541,13 @@ fn observe_f64(o: &ObservationConfig, scan: &[f32], target: (f32, f32)) -> Vec<f
     let cap = f64::from(o.target_cap);
     out.push(y.atan2(x) / std::f64::consts::PI);
     out.push(1.0 - 2.0 * x.hypot(y).min(cap) / cap);
+    if let Some(ranges) = o.previous_command {
+        // §4: 2 (u - lo) / (hi - lo) - 1, clamped to [-1, 1]; NaN reads as 0.
+        for ((lo, hi), u) in ranges.into_iter().zip([previous.0, previous.1]) {
+            let t = 2.0 * (f64::from(u) - f64::from(lo)) / (f64::from(hi) - f64::from(lo)) - 1.0;
+            out.push(if t.is_nan() { 0.0 } else { t.clamp(-1.0, 1.0) });
+        }
+    }
     out
 }
 
@@ -627,11 +661,17 @@ fn read(path: &str) -> Vec<u8> {
     std::fs::read(path).unwrap_or_else(|e| panic!("reading {path}: {e}"))
 }
 
+/// One sample: a scan, a target and the previous command.
+type Sample = (Vec<f32>, policy_core::Target, policy_core::Action);
+
 /// The synthetic samples, plus a few hand-made scans that exercise every branch of the range
-/// mapping of §4 (+inf, -inf, NaN, 0, negative, below and at 0.020 m, beyond r_max).
-fn observation_samples(seed: u64) -> Vec<(Vec<f32>, policy_core::Target)> {
-    let mut out: Vec<_> =
-        firmware_sim::synthetic::samples(SAMPLES, seed).into_iter().map(|s| (s.scan, s.target)).collect();
+/// mapping of §4 (+inf, -inf, NaN, 0, negative, below and at 0.020 m, beyond r_max), and
+/// previous commands outside the ranges and not finite.
+fn observation_samples(seed: u64) -> Vec<Sample> {
+    let mut out: Vec<_> = firmware_sim::synthetic::samples(SAMPLES, seed)
+        .into_iter()
+        .map(|s| (s.scan, s.target, s.previous))
+        .collect();
     let specials = [
         f32::INFINITY,
         f32::NEG_INFINITY,
@@ -657,11 +697,13 @@ fn observation_samples(seed: u64) -> Vec<(Vec<f32>, policy_core::Target)> {
             scan[180 + s * 20 + (i + s) % 20] = special;
         }
         let target = policy_core::Target { x: 3.0 - i as f32, y: -2.0 + 0.5 * i as f32 };
-        out.push((scan, target));
+        let previous = policy_core::Action { v: special, omega: -special };
+        out.push((scan, target, previous));
     }
     // All beams +inf, and a target at the origin and far away.
-    out.push((vec![f32::INFINITY; 1080], policy_core::Target { x: 0.0, y: 0.0 }));
-    out.push((vec![f32::NAN; 1080], policy_core::Target { x: -50.0, y: 1e-3 }));
+    let stop = policy_core::Action { v: 0.0, omega: 0.0 };
+    out.push((vec![f32::INFINITY; 1080], policy_core::Target { x: 0.0, y: 0.0 }, stop));
+    out.push((vec![f32::NAN; 1080], policy_core::Target { x: -50.0, y: 1e-3 }, stop));
     out
 }
 
@@ -700,6 +742,7 @@ fn decodes_shipped_example_files() {
                 sectors: o.sectors,
                 range_max: o.range_max,
                 target_cap: o.target_cap,
+                previous_command: o.previous_command.map(|r| r.map(|r| (r.lo, r.hi))),
             },
             "{path}"
         );
@@ -726,7 +769,8 @@ fn decodes_shipped_example_files() {
                 pooled_fov_deg: 180,
                 sectors: 36,
                 range_max: 10.0,
-                target_cap: 10.0
+                target_cap: 10.0,
+                previous_command: None,
             },
             "{path}"
         );
@@ -777,8 +821,17 @@ fn decodes_shipped_example_files() {
 
 #[test]
 fn f64_reference_matches_f32_runtime() {
-    let bytes = read(F32_FILE);
-    let model = decode(&bytes).unwrap_or_else(|e| panic!("the F32 example: {e}"));
+    f64_reference_matches_f32_runtime_on(F32_FILE);
+}
+
+#[test]
+fn f64_reference_matches_f32_runtime_on_a_network_that_reads_its_previous_command() {
+    f64_reference_matches_f32_runtime_on(COMMAND_F32_FILE);
+}
+
+fn f64_reference_matches_f32_runtime_on(path: &str) {
+    let bytes = read(path);
+    let model = decode(&bytes).unwrap_or_else(|e| panic!("{path}: {e}"));
     assert_eq!(model.numeric, Numeric::F32);
     let policy = policy_core::Policy::from_bytes(&bytes).expect("the runtime accepts the F32 example");
     let header = policy.model().header();
@@ -788,11 +841,11 @@ fn f64_reference_matches_f32_runtime() {
     // The same network fed the runtime's own f32 observation: isolates the forward pass.
     let mut max_forward_only_err = 0.0f64;
     let samples = observation_samples(11);
-    for (i, (scan, target)) in samples.iter().enumerate() {
-        let mut obs = [0.0f32; 38];
-        policy_core::obs::observe(&header.observation, scan, *target, &mut obs[..])
+    for (i, (scan, target, previous)) in samples.iter().enumerate() {
+        let mut obs = vec![0.0f32; usize::from(model.layer_sizes[0])];
+        policy_core::obs::observe(&header.observation, scan, *target, *previous, &mut obs[..])
             .unwrap_or_else(|e| panic!("sample {i}: observe failed: {e:?}"));
-        let mine = observe_f64(&model.observation, scan, (target.x, target.y));
+        let mine = observe_f64(&model.observation, scan, (target.x, target.y), (previous.v, previous.omega));
         assert_eq!(mine.len(), obs.len());
         for (j, (&a, &b)) in mine.iter().zip(&obs).enumerate() {
             let err = (a - f64::from(b)).abs();
@@ -814,7 +867,7 @@ fn f64_reference_matches_f32_runtime() {
         max_forward_only_err = max_forward_only_err.max(e);
     }
     println!(
-        "f64 reference vs f32 runtime over {} observations: max |obs err| {max_obs_err:.3e}, \
+        "{path}: f64 reference vs f32 runtime over {} observations: max |obs err| {max_obs_err:.3e}, \
          max |v err| {max_v_err:.3e}, max |omega err| {max_omega_err:.3e} \
          (forward pass alone, on the runtime's observation: {max_forward_only_err:.3e})",
         samples.len()
@@ -824,6 +877,11 @@ fn f64_reference_matches_f32_runtime() {
 #[test]
 fn int8_reference_is_bit_exact() {
     int8_reference_is_bit_exact_on(INT8_FILE, 2);
+}
+
+#[test]
+fn int8_reference_is_bit_exact_on_a_network_that_reads_its_previous_command() {
+    int8_reference_is_bit_exact_on(COMMAND_INT8_FILE, 3);
 }
 
 /// A file written by the exporter of format version 1 (commit aac3f80, `trainer export --init
@@ -850,9 +908,9 @@ fn int8_reference_is_bit_exact_on(path: &str, version: u64) {
 
     let samples = observation_samples(12);
     let mut distinct = std::collections::HashSet::new();
-    for (i, (scan, target)) in samples.iter().enumerate() {
-        let mut obs = [0.0f32; 38];
-        policy_core::obs::observe(&header.observation, scan, *target, &mut obs[..])
+    for (i, (scan, target, previous)) in samples.iter().enumerate() {
+        let mut obs = vec![0.0f32; usize::from(model.layer_sizes[0])];
+        policy_core::obs::observe(&header.observation, scan, *target, *previous, &mut obs[..])
             .unwrap_or_else(|e| panic!("sample {i}: observe failed: {e:?}"));
         let action = policy.act(&obs, &mut ws).unwrap_or_else(|e| panic!("sample {i}: act failed: {e:?}"));
         let [v, omega] = act_int8(&model, &table, &obs);
@@ -897,4 +955,27 @@ fn corrupted_crc_is_detected_by_the_independent_decoder() {
     let last = corrupted.len() - 1;
     corrupted[last] ^= 0x80;
     assert!(matches!(decode(&corrupted), Err(DecodeError::ChecksumMismatch { .. })));
+}
+
+#[test]
+fn decodes_a_version_3_file_that_reads_its_previous_command() {
+    for path in [COMMAND_F32_FILE, COMMAND_INT8_FILE] {
+        let model = decode(&read(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
+        assert_eq!(model.version, 3, "{path}");
+        assert_eq!(model.layer_sizes, [40, 64, 32, 2], "{path}");
+        let half_pi = std::f32::consts::FRAC_PI_2;
+        // FORMAT.md §3: forward-only v up to the Kobuki's 0.7 m/s, omega within pi/2.
+        assert_eq!(model.observation.previous_command, Some([(0.0, 0.7), (-half_pi, half_pi)]), "{path}");
+        assert_eq!(model.actions, [(0.0, 0.7), (-half_pi, half_pi)], "{path}");
+    }
+    // A version-3 file whose option tag is neither 0 nor 1 is malformed, not guessed at.
+    let mut bytes = read(COMMAND_F32_FILE);
+    let tag = bytes.windows(8).position(|w| w == [0, 0, 0x20, 0x41, 0, 0, 0x20, 0x41]).unwrap() + 8;
+    assert_eq!(bytes[tag], 1);
+    bytes[tag] = 2;
+    let crc_at = bytes.len() - 4;
+    let crc = crc32(&bytes[..crc_at]);
+    bytes[crc_at..].copy_from_slice(&crc.to_le_bytes());
+    assert!(matches!(decode(&bytes), Err(DecodeError::Malformed(_))), "{:?}", decode(&bytes));
+    assert!(policy_core::Policy::from_bytes(&bytes).is_err());
 }

@@ -6,9 +6,10 @@
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use trainer::architecture::{Architecture, IL_ACTIONS};
 use trainer::demos::record;
 use trainer::export::{ExportSpec, export};
-use trainer::il::{BcConfig, IL_ACTIONS, train_bc};
+use trainer::il::{BcConfig, train_bc};
 use trainer::nn::{Activation, Mlp};
 use trainer::params::MlpParams;
 use trainer::rl::checkpoint::Checkpoint;
@@ -134,7 +135,7 @@ fn the_v2r_variant_trains_and_exports_to_a_calibrated_int8_file() {
     let config = RlConfig {
         algorithm: Algorithm::Trpo,
         collision_penalty: 1.0,
-        v2r: true,
+        architecture: Architecture::V2r,
         hidden: vec![24, 24, 24],
         iterations: 1,
         ..tiny(1)

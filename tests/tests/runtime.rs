@@ -6,7 +6,7 @@ use firmware_sim::synthetic;
 use policy_core::mlp::{DefaultWorkspace, InferError, Workspace};
 use policy_core::obs::{self, ObsConfig};
 use policy_core::weights::{Activation, NumericKind, Provenance};
-use policy_core::{Policy, StepError, Target};
+use policy_core::{Action, Policy, StepError, Target};
 use trainer::export::{ExportSpec, SEED_RL_ACTIONS, export};
 use trainer::params::MlpParams;
 
@@ -35,7 +35,7 @@ fn observations(config: &ObsConfig, count: usize, seed: u64) -> Vec<Vec<f32>> {
         .iter()
         .map(|s| {
             let mut out = vec![0.0; config.observation_len()];
-            obs::observe(config, &s.scan, s.target, &mut out).unwrap();
+            obs::observe(config, &s.scan, s.target, s.previous, &mut out).unwrap();
             out
         })
         .collect()
@@ -149,12 +149,12 @@ fn bad_inputs_are_errors_and_bad_beams_still_give_a_finite_action() {
     scan[500] = f32::NAN;
     scan[501] = 0.001;
     scan[502] = f32::INFINITY;
-    let (action, report) = policy.step(&scan, Target { x: 2.0, y: 1.0 }, &mut ws).unwrap();
+    let (action, report) = policy.step(&scan, Target { x: 2.0, y: 1.0 }, Action::STOP, &mut ws).unwrap();
     assert!(action.v.is_finite() && action.omega.is_finite());
     assert_eq!((report.invalid_beams, report.no_return_beams), (2, 1));
     assert_eq!(ws.observation(38).unwrap()[16], 1.0, "the sector holding the NaN reads as touching");
     assert!(matches!(
-        policy.step(&scan, Target { x: f32::NAN, y: 0.0 }, &mut ws),
+        policy.step(&scan, Target { x: f32::NAN, y: 0.0 }, Action::STOP, &mut ws),
         Err(StepError::Observation(obs::ObsError::TargetNotFinite))
     ));
 }

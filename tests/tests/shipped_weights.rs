@@ -84,7 +84,7 @@ fn the_shipped_policies_are_trained_paper_networks_with_the_il_action_ranges() {
             assert_eq!(h.numeric, numeric);
             assert_eq!(h.layer_sizes.as_slice(), &[38, 1000, 300, 100, 2]);
             assert_eq!(h.observation, policy_core::ObsConfig::PAPER);
-            assert_eq!(h.actions, trainer::il::IL_ACTIONS, "RL from IL keeps the IL ranges");
+            assert_eq!(h.actions, trainer::architecture::IL_ACTIONS, "RL from IL keeps the IL ranges");
             assert_eq!(h.provenance.model, model_name);
             assert!(h.provenance.recipe.contains("Cpo") && h.provenance.recipe.contains("il.postcard"));
             assert_eq!(h.provenance.iterations, iterations);

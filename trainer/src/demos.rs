@@ -14,7 +14,7 @@ use navsim::sim::env::{Env, EpisodeConfig, Outcome, RewardKind};
 use navsim::sim::world::World;
 use policy_core::crc32::crc32;
 use policy_core::frame::{self, FrameError, FrameWriteError};
-use policy_core::obs::ObsConfig;
+use policy_core::obs::{ObsConfig, ObsConfigV2};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Arc;
@@ -29,15 +29,16 @@ pub const DEMO_RECIPES: [(&str, &[&str], usize); 4] = [
 
 /// First bytes of a dataset file: "RIDS", Reinforced-Imitation Demonstration Set.
 pub const DATASET_MAGIC: [u8; 4] = *b"RIDS";
-/// Dataset format version: 2 is the common frame.
-pub const DATASET_VERSION: u16 = 2;
+/// Dataset format version: 2 is the common frame, 3 adds the observation's
+/// `previous_command` (`policy_core::obs::ObsConfig`).
+pub const DATASET_VERSION: u16 = 3;
 /// Expert attempts per requested trajectory before giving up (failed attempts are dropped).
 const MAX_ATTEMPTS_PER_TRAJECTORY: usize = 3;
 
-/// The serialised body (the same in versions 1 and 2).
+/// The serialised body: `O` is [`ObsConfig`] from version 3 on, [`ObsConfigV2`] before.
 #[derive(Serialize, Deserialize)]
-struct DatasetBody {
-    observation: ObsConfig,
+struct DatasetBody<O> {
+    observation: O,
     maps: Vec<String>,
     seed: u64,
     /// Index of the first step of every trajectory.
@@ -144,9 +145,15 @@ impl Demonstrations {
         let invalid = |why: String| DatasetError::Invalid(name.to_string(), why);
         let framing = |e: FrameError| DatasetError::Frame(name.to_string(), e);
         let opened = frame::open(bytes, DATASET_MAGIC).map_err(framing)?;
-        let body = match opened.version() {
-            1 => version_1_body(bytes).map_err(framing)?,
-            DATASET_VERSION => opened.body().map_err(framing)?,
+        let malformed = |e: postcard::Error| invalid(format!("malformed: {e}"));
+        let file: DatasetBody<ObsConfig> = match opened.version() {
+            1 => postcard::from_bytes::<DatasetBody<ObsConfigV2>>(version_1_body(bytes).map_err(framing)?)
+                .map_err(malformed)?
+                .into(),
+            2 => postcard::from_bytes::<DatasetBody<ObsConfigV2>>(opened.body().map_err(framing)?)
+                .map_err(malformed)?
+                .into(),
+            DATASET_VERSION => postcard::from_bytes(opened.body().map_err(framing)?).map_err(malformed)?,
             found => {
                 return Err(DatasetError::UnsupportedVersion {
                     file: name.to_string(),
@@ -155,7 +162,6 @@ impl Demonstrations {
                 });
             }
         };
-        let file: DatasetBody = postcard::from_bytes(body).map_err(|e| invalid(format!("malformed: {e}")))?;
         file.observation.plan().map_err(|e| invalid(format!("observation config: {e}")))?;
         let obs_len = file.observation.observation_len();
         let steps = file.actions.len() / 2;
@@ -199,6 +205,19 @@ impl Demonstrations {
     }
 }
 
+impl From<DatasetBody<ObsConfigV2>> for DatasetBody<ObsConfig> {
+    fn from(old: DatasetBody<ObsConfigV2>) -> Self {
+        DatasetBody {
+            observation: old.observation.into(),
+            maps: old.maps,
+            seed: old.seed,
+            episode_starts: old.episode_starts,
+            observations: old.observations,
+            actions: old.actions,
+        }
+    }
+}
+
 /// The body of a version-1 file: `RIDS`, the version varint (one byte, 1), the postcard body,
 /// then the CRC-32 (little-endian) of everything before it.
 fn version_1_body(bytes: &[u8]) -> Result<&[u8], FrameError> {
@@ -227,7 +246,9 @@ pub fn record(
 ) -> Result<(Demonstrations, usize), navsim::sim::world::SpawnError> {
     let maps = worlds.iter().map(|w| w.name().to_string()).collect();
     let config = EpisodeConfig { observation, ..EpisodeConfig::training(RewardKind::Sparse) };
-    let config = EpisodeConfig { end_on_crash: true, ..config };
+    // A layout that reads the previous command records the expert within the policy's ranges
+    // (`EpisodeConfig::clip_commands`; no effect on the paper's layouts).
+    let config = EpisodeConfig { end_on_crash: true, clip_commands: true, ..config };
     let mut env = Env::new(worlds, config, seed);
     let expert = Expert::default();
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(trajectories as u64) };
@@ -327,7 +348,7 @@ mod tests {
         struct Version1 {
             magic: [u8; 4],
             version: u16,
-            observation: ObsConfig,
+            observation: ObsConfigV2,
             maps: Vec<String>,
             seed: u64,
             episode_starts: Vec<u32>,
@@ -338,7 +359,7 @@ mod tests {
         let mut bytes = postcard::to_allocvec(&Version1 {
             magic: *b"RIDS",
             version: 1,
-            observation: d.observation,
+            observation: v2r_as_version_2(),
             maps: d.maps.clone(),
             seed: d.seed,
             episode_starts: vec![0, 2],
@@ -356,11 +377,47 @@ mod tests {
         ));
     }
 
+    /// [`sample`]'s observation (V2R's) as versions 1 and 2 wrote it (FORMAT.md §3, fields 4-9).
+    fn v2r_as_version_2() -> ObsConfigV2 {
+        ObsConfigV2 {
+            scan_beams: 1080,
+            scan_fov_deg: 270,
+            pooled_fov_deg: 180,
+            sectors: 10,
+            range_max: 10.0,
+            target_cap: 10.0,
+        }
+    }
+
+    #[test]
+    fn a_version_2_file_reads_as_its_observation_without_a_previous_command() {
+        let d = sample();
+        assert_eq!(d.observation.previous_command, None);
+        let body = DatasetBody {
+            observation: v2r_as_version_2(),
+            maps: d.maps.clone(),
+            seed: d.seed,
+            episode_starts: vec![0, 2],
+            observations: d.observations.clone(),
+            actions: d.actions.clone(),
+        };
+        let body = postcard::to_allocvec(&body).unwrap();
+        let mut bytes = vec![0; frame::frame_len(2, body.len()).unwrap()];
+        frame::write(DATASET_MAGIC, 2, &body, &mut bytes).unwrap();
+        assert_eq!(Demonstrations::from_bytes(&bytes, "v2.rids").unwrap(), d);
+        // Read as version 3 the same body lacks the option's tag: an error, not a guess.
+        bytes[4] = 3;
+        let crc_at = bytes.len() - 4;
+        let crc = crc32(&bytes[..crc_at]);
+        bytes[crc_at..].copy_from_slice(&crc.to_le_bytes());
+        assert!(matches!(Demonstrations::from_bytes(&bytes, "v2.rids"), Err(DatasetError::Invalid(..))));
+    }
+
     #[test]
     fn a_newer_version_names_both() {
         let mut bytes = sample().to_bytes().unwrap();
         bytes[4] = 9;
         let message = Demonstrations::from_bytes(&bytes, "new.rids").unwrap_err().to_string();
-        assert!(message.contains("version 9") && message.contains("1 to 2"), "{message}");
+        assert!(message.contains("version 9") && message.contains("1 to 3"), "{message}");
     }
 }

@@ -2,6 +2,7 @@
 //! in physical units between the network's (v, omega) and the expert's, Adam, dropout after
 //! the first hidden layer, a validation split by trajectory (docs/seed-code-facts.md §6).
 
+use crate::architecture::Architecture;
 use crate::demos::Demonstrations;
 use crate::nn::{Mlp, dropout_mask};
 use crate::optim::{Adam, AdamConfig};
@@ -9,15 +10,6 @@ use nalgebra::DMatrix;
 use policy_core::weights::ActionRange;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// The IL graph's output ranges: v = 0.55 tanh + 0.35 in [-0.2, 0.9] m/s and omega =
-/// (pi/2) tanh (seed IL graph `prediction = tanh(o) * [0.55, pi/2] + [0.35, 0]`,
-/// docs/seed-code-facts.md §1). They also hold the expert's back-off (-0.15 m/s); RL
-/// fine-tuning must keep the same ranges.
-pub const IL_ACTIONS: [ActionRange; 2] = [
-    ActionRange { lo: -0.2, hi: 0.9 },
-    ActionRange { lo: -core::f32::consts::FRAC_PI_2, hi: core::f32::consts::FRAC_PI_2 },
-];
 
 /// Behaviour-cloning settings; defaults and their sources.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -176,14 +168,14 @@ pub fn train_bc(
     log
 }
 
-/// Behaviour cloning from scratch and export, the whole IL stage: a He-initialised network
-/// (`hidden` widths, tanh or ReLU trunk, tanh output in [`IL_ACTIONS`]) on `data`'s
-/// observation pipeline, trained by [`train_bc`], returned as an f32 weights file with its
-/// training log. The recipe string and the name go into the file's provenance.
+/// Behaviour cloning from scratch and export, the whole IL stage: a He-initialised network of
+/// `architecture` (its activation and output ranges, `hidden` widths) on `data`'s observation
+/// pipeline, trained by [`train_bc`], returned as an f32 weights file with its training log.
+/// The recipe string and the name go into the file's provenance.
 pub fn clone_to_weights(
     data: &Demonstrations,
+    architecture: Architecture,
     hidden: &[usize],
-    relu: bool,
     config: BcConfig,
     name: &str,
     recipe: &str,
@@ -191,18 +183,18 @@ pub fn clone_to_weights(
     use crate::export::{ExportSpec, export};
     use crate::nn::Activation;
     use crate::params::MlpParams;
-    use policy_core::weights::{ACTIONS, Activation as FileActivation, NumericKind, Provenance};
+    use policy_core::weights::{ACTIONS, NumericKind, Provenance};
     let mut sizes = vec![data.observation.observation_len()];
     sizes.extend(hidden);
     sizes.push(ACTIONS);
-    let activation = if relu { Activation::Relu } else { Activation::Tanh };
+    let activation = architecture.hidden_activation();
     let mut net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), activation, Activation::Tanh);
-    let log = train_bc(&mut net, data, config, IL_ACTIONS);
+    let log = train_bc(&mut net, data, config, architecture.actions());
     let spec = ExportSpec {
         numeric: NumericKind::F32,
-        hidden_activation: if relu { FileActivation::Relu } else { FileActivation::Tanh },
+        hidden_activation: architecture.file_activation(),
         observation: data.observation,
-        actions: IL_ACTIONS,
+        actions: architecture.actions(),
         provenance: Provenance {
             model: name,
             recipe,
@@ -251,7 +243,7 @@ mod tests {
         let mut net =
             Mlp::from_params(&MlpParams::he_init(&[38, 64, 32, 2], 3), Activation::Tanh, Activation::Tanh);
         let config = BcConfig { learning_rate: 3e-3, steps: 1500, log_every: 500, ..BcConfig::default() };
-        let log = train_bc(&mut net, &data, config, IL_ACTIONS);
+        let log = train_bc(&mut net, &data, config, crate::architecture::IL_ACTIONS);
         let (first, last) = (log[0], *log.last().unwrap());
         println!(
             "validation L1: {:.4} after {} steps, {:.4} after {}",
@@ -264,6 +256,6 @@ mod tests {
         // Reproducible.
         let mut again =
             Mlp::from_params(&MlpParams::he_init(&[38, 64, 32, 2], 3), Activation::Tanh, Activation::Tanh);
-        assert_eq!(train_bc(&mut again, &data, config, IL_ACTIONS), log);
+        assert_eq!(train_bc(&mut again, &data, config, crate::architecture::IL_ACTIONS), log);
     }
 }

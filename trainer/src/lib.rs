@@ -15,6 +15,7 @@
 //!   DWA and its recoveries) that every evaluation table compares with;
 //! - [`bench`]: simulator and learning speed.
 
+pub mod architecture;
 pub mod baseline;
 pub mod batch;
 pub mod bench;

@@ -7,6 +7,7 @@
 //! resumes from its checkpoint, so an interrupted `trainer zoo` continues where it stopped
 //! (with `rl/checkpoint.bin` and `rl/metrics.csv` alone, it resumes RL).
 
+use crate::architecture::Architecture;
 use crate::demos::DEMO_RECIPES;
 use crate::demos::{Demonstrations, record};
 use crate::il::{BcConfig, clone_to_weights};
@@ -14,11 +15,10 @@ use crate::rl::checkpoint::Checkpoint;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
 use crate::rl::export::export_checkpoint;
 use crate::rl::run::Progress;
-use crate::rl::run::{CHECKPOINT, Run};
+use crate::rl::run::{BEST, CHECKPOINT, Run};
 use crate::rl::settings::{Setting, apply};
 use navsim::files::write_atomically;
 use navsim::sim::domain::Domain;
-use policy_core::obs::ObsConfig;
 use policy_core::weights::NumericKind;
 use std::path::Path;
 use std::sync::Arc;
@@ -37,6 +37,14 @@ pub struct RlStage {
     pub maps: &'static [&'static str],
     /// Domain randomisation of the training episodes.
     pub domain: Domain,
+    /// Initial standard deviations of (v, omega) (the seed's 0.5, 0.75 unless said).
+    pub initial_std: [f64; 2],
+    /// Environment steps per iteration when the recipe fixes them (else the budget's, the
+    /// seed's 60,000); `--set steps_per_iteration=N` still changes them.
+    pub steps_per_iteration: Option<usize>,
+    /// Score the mean action every this many iterations and ship the best checkpoint by it
+    /// ([`crate::rl::selection`]) instead of the last.
+    pub select_every: Option<usize>,
 }
 
 impl RlStage {
@@ -58,8 +66,9 @@ pub struct Recipe {
     pub demos: Option<&'static str>,
     /// RL fine-tuning, when there is any.
     pub rl: Option<RlStage>,
-    /// The V2R-style architecture (10 sectors, 3 x 512 ReLU).
-    pub v2r: bool,
+    /// The network (the paper's, V2R's 10 sectors and 3 x 512 ReLU, or the paper's reading
+    /// its previous command).
+    pub architecture: Architecture,
     /// The paper's result on its test maps (success / timeout / crash %),
     /// docs/seed-code-facts.md §7.
     pub paper: &'static str,
@@ -69,31 +78,33 @@ pub struct Recipe {
 const TM123: &[&str] = &["tm1", "tm2", "tm3"];
 
 const fn cpo(reward: Reward) -> Option<RlStage> {
-    Some(RlStage {
-        algorithm: Algorithm::Cpo,
-        reward,
-        collision_penalty: 0.0,
-        maps: TM123,
-        domain: Domain::OFF,
-    })
+    Some(RlStage { reward, ..SEED_STAGE })
 }
 
 const fn trpo(reward: Reward, penalty: f64, maps: &'static [&'static str]) -> Option<RlStage> {
-    Some(RlStage {
-        algorithm: Algorithm::Trpo,
-        reward,
-        collision_penalty: penalty,
-        maps,
-        domain: Domain::OFF,
-    })
+    Some(RlStage { algorithm: Algorithm::Trpo, reward, collision_penalty: penalty, maps, ..SEED_STAGE })
 }
+
+/// The seed's RL stage: CPO, shortest-path reward, on TM-123, no randomisation, the seed's
+/// initial std and batch, the last checkpoint shipped.
+const SEED_STAGE: RlStage = RlStage {
+    algorithm: Algorithm::Cpo,
+    reward: Reward::Shortest,
+    collision_penalty: 0.0,
+    maps: TM123,
+    domain: Domain::OFF,
+    // seed `--std_trans_init 0.5`, `--std_rot_init 0.75` (`RlConfig::initial_std`).
+    initial_std: [0.5, 0.75],
+    steps_per_iteration: None,
+    select_every: None,
+};
 
 /// The building recipe's training worlds (issue 12): the seed's three rooms, six seeds of each
 /// building family (below the validation set's 9001, `maps::validation`), three of each 10 m
 /// family. The failure study of the shipped default (`results/failure-study/`) found two
 /// crashes in three on thin obstacles and most timeouts oscillating at doorways, neither of
 /// which the seed rooms teach.
-const BUILDINGS: &[&str] = &[
+const BUILDINGS: [&str; 36] = [
     "tm1",
     "tm2",
     "tm3",
@@ -138,60 +149,72 @@ pub const RECIPES: &[Recipe] = &[
         name: "s10+CPO_sparse",
         demos: Some("s10"),
         rl: cpo(Reward::Sparse),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "67 / 10 / 23",
     },
     Recipe {
         name: "s10+CPO_eucl",
         demos: Some("s10"),
         rl: cpo(Reward::Euclidean),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "66 / 12 / 22",
     },
     Recipe {
         name: "s10+CPO",
         demos: Some("s10"),
         rl: cpo(Reward::Shortest),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "68.5 / 11 / 20.5",
     },
     Recipe {
         name: "s1000+CPO",
         demos: Some("s1000"),
         rl: cpo(Reward::Shortest),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "72.5 / 10.5 / 17",
     },
     Recipe {
         name: "123_1500+CPO",
         demos: Some("123_1500"),
         rl: cpo(Reward::Shortest),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "75.5 / 9 / 15.5",
     },
     Recipe {
         name: "c1000+CPO",
         demos: Some("c1000"),
         rl: cpo(Reward::Shortest),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "79 / 8.5 / 12.5",
     },
     Recipe {
         name: "s1000+TRPO_c0.1",
         demos: Some("s1000"),
         rl: trpo(Reward::Shortest, 0.1, TM123),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "67 / 16 / 17",
     },
     Recipe {
         name: "s1000+TRPO_c1.0",
         demos: Some("s1000"),
         rl: trpo(Reward::Shortest, 1.0, TM123),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "69.5 / 24 / 6.5",
     },
-    Recipe { name: "IL_s10", demos: Some("s10"), rl: None, v2r: false, paper: "18 / 8 / 74" },
-    Recipe { name: "IL_c1000", demos: Some("c1000"), rl: None, v2r: false, paper: "44 / 33.5 / 22.5" },
+    Recipe {
+        name: "IL_s10",
+        demos: Some("s10"),
+        rl: None,
+        architecture: Architecture::Paper,
+        paper: "18 / 8 / 74",
+    },
+    Recipe {
+        name: "IL_c1000",
+        demos: Some("c1000"),
+        rl: None,
+        architecture: Architecture::Paper,
+        paper: "44 / 33.5 / 22.5",
+    },
     Recipe {
         name: "CPO1",
         demos: None,
@@ -200,38 +223,44 @@ pub const RECIPES: &[Recipe] = &[
             reward: Reward::Shortest,
             collision_penalty: 0.0,
             maps: &["tm1"],
-            domain: Domain::OFF,
+            ..SEED_STAGE
         }),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "49.5 / 15.5 / 35",
     },
-    Recipe { name: "CPO123", demos: None, rl: cpo(Reward::Shortest), v2r: false, paper: "65.5 / 14.5 / 20" },
+    Recipe {
+        name: "CPO123",
+        demos: None,
+        rl: cpo(Reward::Shortest),
+        architecture: Architecture::Paper,
+        paper: "65.5 / 14.5 / 20",
+    },
     Recipe {
         name: "CPO123_sparse",
         demos: None,
         rl: cpo(Reward::Sparse),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "4.5 / 66.5 / 29",
     },
     Recipe {
         name: "TRPO123_c0.1",
         demos: None,
         rl: trpo(Reward::Shortest, 0.1, TM123),
-        v2r: false,
+        architecture: Architecture::Paper,
         paper: "19 / 67.5 / 13.5",
     },
     Recipe {
         name: "V2R_1.0",
         demos: None,
         rl: trpo(Reward::Euclidean, 1.0, TM123),
-        v2r: true,
+        architecture: Architecture::V2r,
         paper: "59 / 8.5 / 32.5",
     },
     Recipe {
         name: "c1000_V2R+CPO_V2R",
         demos: Some("c1000"),
         rl: cpo(Reward::Shortest),
-        v2r: true,
+        architecture: Architecture::V2r,
         paper: "89 / 3.5 / 7.5",
     },
     // Beyond the paper: the project's default for real buildings (issue 12). The paper's
@@ -244,13 +273,66 @@ pub const RECIPES: &[Recipe] = &[
             algorithm: Algorithm::Cpo,
             reward: Reward::Shortest,
             collision_penalty: 0.0,
-            maps: BUILDINGS,
+            maps: &BUILDINGS,
             domain: Domain::REAL_ROBOT,
+            ..SEED_STAGE
         }),
-        v2r: false,
+        architecture: Architecture::Paper,
+        paper: "not in the paper",
+    },
+    // Beyond the paper: a policy decisive on its own (issue 29). The building recipe with a
+    // network that reads its previous command and never reverses (`Architecture::Command`),
+    // post courses among the training worlds, a smaller exploration noise so that the mean
+    // action behaves as the samples do, and the checkpoint shipped chosen by its mean action.
+    Recipe {
+        name: "c1000+CPO_decisive",
+        demos: Some("c1000"),
+        rl: Some(RlStage {
+            algorithm: Algorithm::Cpo,
+            reward: Reward::Shortest,
+            collision_penalty: 0.0,
+            maps: DECISIVE,
+            domain: Domain::REAL_ROBOT,
+            initial_std: DECISIVE_STD,
+            steps_per_iteration: Some(DECISIVE_STEPS),
+            select_every: Some(DECISIVE_SELECT_EVERY),
+        }),
+        architecture: Architecture::Command,
         paper: "not in the paper",
     },
 ];
+
+/// The decisive recipe's training worlds: the building recipe's and three post courses
+/// (seeds 1-3 of `posts`, below the held-out 9001-9010 and the selection's 8001-8002), which
+/// teach thin obstacles with gaps from 0.5 m in open space.
+const DECISIVE: &[&str] = &with_posts(BUILDINGS);
+
+/// `maps` and the post courses `posts-1` to `posts-3`.
+const fn with_posts(maps: [&'static str; 36]) -> [&'static str; 39] {
+    let mut out = [""; 39];
+    let mut i = 0;
+    while i < maps.len() {
+        out[i] = maps[i];
+        i += 1;
+    }
+    out[36] = "posts-1";
+    out[37] = "posts-2";
+    out[38] = "posts-3";
+    out
+}
+
+/// The decisive recipe's initial std of (v, omega): 0.15 m/s is 21% of the forward range
+/// [0, 0.7] and 0.4 rad/s 13% of omega's, where the seed's 0.5 and 0.75 are 45% and 24% of
+/// the IL ranges: with less noise, what the samples learn to do is what the mean does.
+const DECISIVE_STD: [f64; 2] = [0.15, 0.4];
+
+/// The decisive recipe's batch: 30,000 steps (half the seed's 60,000), so that its 1000
+/// iterations take about half the seed's wall time on two cores.
+const DECISIVE_STEPS: usize = 30_000;
+
+/// Iterations between two scores of the decisive recipe's mean action (120 episodes, about
+/// the time of one iteration).
+const DECISIVE_SELECT_EVERY: usize = 10;
 
 /// The recipe called `name`.
 pub fn find(name: &str) -> Option<&'static Recipe> {
@@ -283,11 +365,6 @@ impl Default for Budget {
 }
 
 impl Recipe {
-    /// Hidden widths: the paper's 1000-300-100 tanh, or V2R's 3 x 512 ReLU.
-    pub fn hidden(&self) -> Vec<usize> {
-        if self.v2r { vec![512, 512, 512] } else { vec![1000, 300, 100] }
-    }
-
     /// The RL settings of this recipe, before any `--set`.
     pub fn rl_config(&self, stage: RlStage, budget: Budget) -> RlConfig {
         RlConfig {
@@ -296,10 +373,11 @@ impl Recipe {
             collision_penalty: stage.collision_penalty,
             maps: stage.maps.iter().map(|m| m.to_string()).collect(),
             domain: stage.domain,
+            initial_std: stage.initial_std,
             iterations: budget.iterations,
-            steps_per_iteration: budget.steps_per_iteration,
-            hidden: self.hidden(),
-            v2r: self.v2r,
+            steps_per_iteration: stage.steps_per_iteration.unwrap_or(budget.steps_per_iteration),
+            hidden: self.architecture.hidden(),
+            architecture: self.architecture,
             seed: budget.seed,
             ..RlConfig::default()
         }
@@ -318,7 +396,7 @@ impl Recipe {
         stop: &AtomicBool,
     ) -> Result<Progress, Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
-        let observation = if self.v2r { ObsConfig::V2R } else { ObsConfig::PAPER };
+        let observation = self.architecture.observation();
         let il = dir.join("il.postcard");
         let run_dir = dir.join("rl");
         // Once RL has a checkpoint, the earlier stages are done (and their files may be gone).
@@ -352,7 +430,14 @@ impl Recipe {
                     ..BcConfig::default()
                 };
                 let name = format!("IL {set}");
-                let (file, log) = clone_to_weights(&data, &self.hidden(), self.v2r, config, &name, &recipe)?;
+                let (file, log) = clone_to_weights(
+                    &data,
+                    self.architecture,
+                    &self.architecture.hidden(),
+                    config,
+                    &name,
+                    &recipe,
+                )?;
                 if let Some(last) = log.last() {
                     eprintln!("{}: validation L1 {:.4}", self.name, last.validation_l1);
                 }
@@ -372,10 +457,14 @@ impl Recipe {
             let config = apply(&self.rl_config(stage, budget), settings)?;
             Run::start(&run_dir, config, self.demos.map(|_| il.as_path()))?
         };
+        if let Some(every) = stage.select_every {
+            run = run.select_every(every)?;
+        }
         if let stopped @ Progress::Stopped { .. } = run.train(stop)? {
             return Ok(stopped);
         }
-        let checkpoint = Checkpoint::load(&run_dir.join(CHECKPOINT))?;
+        let shipped = if stage.select_every.is_some() { BEST } else { CHECKPOINT };
+        let checkpoint = Checkpoint::load(&run_dir.join(shipped))?;
         let file =
             export_checkpoint(&checkpoint, NumericKind::F32, self.name, &crate::export::current_commit())?;
         write_atomically(&out, &file)?;
@@ -415,7 +504,7 @@ mod tests {
         let spec = ExportSpec {
             numeric: NumericKind::F32,
             hidden_activation: Activation::Tanh,
-            observation: ObsConfig::PAPER,
+            observation: policy_core::obs::ObsConfig::PAPER,
             actions: SEED_RL_ACTIONS,
             provenance: Provenance {
                 model: "IL c1000",
@@ -457,6 +546,7 @@ mod tests {
             "V2R_1.0",
             "c1000_V2R+CPO_V2R",
             "c1000+CPO_buildings",
+            "c1000+CPO_decisive",
         ];
         assert_eq!(RECIPES.len(), names.len());
         for name in names {

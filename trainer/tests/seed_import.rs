@@ -4,8 +4,9 @@
 
 use policy_core::Model;
 use serde_json::Value;
+use trainer::architecture::IL_ACTIONS;
 use trainer::export::import_f32;
-use trainer::import::{SEED_IL_ACTIONS, Source, il_graph_weights};
+use trainer::import::{Source, il_graph_weights};
 
 #[test]
 fn an_imported_il_graph_computes_what_tensorflow_computed() {
@@ -17,7 +18,7 @@ fn an_imported_il_graph_computes_what_tensorflow_computed() {
     let file = il_graph_weights(&graph, source).unwrap();
     let model = Model::from_bytes(&file).unwrap();
     assert_eq!(model.header().provenance.model, "tiny");
-    assert_eq!(model.header().actions, SEED_IL_ACTIONS);
+    assert_eq!(model.header().actions, IL_ACTIONS);
     let params = import_f32(&model).unwrap();
     assert_eq!(params.sizes(), vec![38, 5, 4, 3, 2]);
     let inputs = reference["inputs"].as_array().unwrap();
@@ -25,7 +26,7 @@ fn an_imported_il_graph_computes_what_tensorflow_computed() {
     for (input, expected) in inputs.iter().zip(outputs) {
         let x: Vec<f32> = input.as_array().unwrap().iter().map(|v| v.as_f64().unwrap() as f32).collect();
         let t = params.forward_f64(&x, false).pop().unwrap();
-        for (k, range) in SEED_IL_ACTIONS.iter().enumerate() {
+        for (k, range) in IL_ACTIONS.iter().enumerate() {
             let ours = f64::from(range.lo) + f64::from(range.hi - range.lo) * (t[k] + 1.0) / 2.0;
             let theirs = expected[k].as_f64().unwrap();
             assert!((ours - theirs).abs() < 1e-5, "output {k}: ours {ours}, TensorFlow {theirs}");

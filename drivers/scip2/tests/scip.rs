@@ -339,7 +339,9 @@ fn full_gd_scan_feeds_the_observation_pipeline() {
     let Some(Ok(Event::Scan(scan))) = event else { panic!("{event:?}") };
     let beams = scan.beams().unwrap();
     let mut out = [0.0f32; 38];
-    let report = observe(&ObsConfig::PAPER, beams, Target { x: 1.0, y: 0.0 }, &mut out).unwrap();
+    let report =
+        observe(&ObsConfig::PAPER, beams, Target { x: 1.0, y: 0.0 }, policy_core::Action::STOP, &mut out)
+            .unwrap();
     // In the pooled beams 180..900, code 1 is a no-return, every other code and out-of-range
     // value an invalid beam (an obstacle at 0 m).
     let pooled = &mm[180..900];

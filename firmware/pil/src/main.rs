@@ -28,14 +28,16 @@ use panic_semihosting as _;
 use policy_core::mlp::{DEFAULT_WIDTH, Workspace};
 use policy_core::obs::{MAX_OBSERVATION, observe};
 use policy_core::weights::MAX_LAYERS;
-use policy_core::{Policy, Target};
+use policy_core::{Action, Policy, Target};
 
 static WEIGHTS: &[u8] = include_bytes!(env!("PIL_WEIGHTS"));
 static INPUTS: &[u8] = include_bytes!(env!("PIL_INPUTS"));
 static CYCLES: &[u8] = include_bytes!(env!("PIL_CYCLES"));
 
 const BEAMS: usize = 1080;
-const SAMPLE_BYTES: usize = 4 * (BEAMS + 2);
+/// One sample: 1080 ranges, the target (x, y) and the previous command (v, omega), f32 each
+/// (`firmware-sim/src/pil.rs`, `encode_inputs`).
+const SAMPLE_BYTES: usize = 4 * (BEAMS + 4);
 /// Stack painted below the current stack pointer to measure the high-water mark.
 const PAINTED_STACK: usize = 32 * 1024;
 const PAINT: u32 = 0xDEAD_BEEF;
@@ -135,9 +137,10 @@ fn main() -> ! {
             *r = f32_at(sample, i);
         }
         let target = Target { x: f32_at(sample, BEAMS), y: f32_at(sample, BEAMS + 1) };
+        let previous = Action { v: f32_at(sample, BEAMS + 2), omega: f32_at(sample, BEAMS + 3) };
 
         let t0 = SYST::get_current();
-        let observed = observe(&config, &scan, target, &mut observation);
+        let observed = observe(&config, &scan, target, previous, &mut observation);
         let observe_ticks = ticks_since(t0);
         let mut layer_ticks = [0u32; MAX_LAYERS];
         let len = config.observation_len();

@@ -6,7 +6,7 @@ use super::navigation::DistanceToTarget;
 use super::raycast::LaserSpec;
 use super::robot::{self, Pose};
 use super::world::{SpawnError, World};
-use policy_core::obs::{ObsConfig, ObsError, ObsReport, Target, observe};
+use policy_core::obs::{Action, ObsConfig, ObsError, ObsReport, Target, observe};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -63,6 +63,12 @@ pub struct EpisodeConfig {
     pub observation_only: bool,
     /// How commands move the robot: exact arcs (default) or Stage's integrator.
     pub integrator: robot::Integrator,
+    /// Clip every command to the observation's [`ObsConfig::previous_command`] ranges before
+    /// driving it (no effect without them). For learning a policy that reads its previous
+    /// command: the command it is told of is then always one it could have given, and a
+    /// sampled action outside the ranges (a reversing v for a forward-only policy) is not
+    /// driven. Evaluation drives what the controller sends, as the firmware does.
+    pub clip_commands: bool,
 }
 
 impl EpisodeConfig {
@@ -78,6 +84,7 @@ impl EpisodeConfig {
             observation: ObsConfig::PAPER,
             observation_only: false,
             integrator: robot::Integrator::Arc,
+            clip_commands: false,
         }
     }
 
@@ -148,7 +155,11 @@ pub struct Env {
     field: Option<DistanceToTarget>,
     scan: Vec<f32>,
     imperfections: Imperfections,
+    /// The command driven in the last period (after the speed limit), for the latency.
     last_command: (f64, f64),
+    /// The command sent in the last period (after clipping, before the robot's limits): what
+    /// the controller knows it sent, the observation's previous command.
+    sent_command: Action,
 }
 
 impl Env {
@@ -171,6 +182,7 @@ impl Env {
             scan: vec![0.0; beams],
             imperfections: Imperfections::NONE,
             last_command: (0.0, 0.0),
+            sent_command: Action::STOP,
         }
     }
 
@@ -191,6 +203,7 @@ impl Env {
         self.path_length = 0.0;
         self.crashed = false;
         self.last_command = (0.0, 0.0);
+        self.sent_command = Action::STOP;
         // A range that does not vary draws no randomness: an evaluation's episodes use none.
         self.imperfections = self.config.domain.draw(&mut self.rng);
         self.field = match self.config.reward {
@@ -239,6 +252,11 @@ impl Env {
         &self.config
     }
 
+    /// The command sent in the last period ([`Action::STOP`] at the start of an episode).
+    pub fn previous_command(&self) -> Action {
+        self.sent_command
+    }
+
     /// The target in the robot frame (x forward, y left).
     pub fn relative_target(&self) -> Target {
         target_in_robot_frame(self.pose, self.target)
@@ -279,7 +297,7 @@ impl Env {
         let target = self.relative_target();
         let config = self.config.observation;
         self.scan();
-        observe(&config, &self.scan, target, out)
+        observe(&config, &self.scan, target, self.sent_command, out)
     }
 
     fn distance_to_target(&self) -> f64 {
@@ -327,6 +345,14 @@ impl Env {
 
     /// Drives (v, omega) for one 0.2 s period and scores the step.
     pub fn step(&mut self, v: f64, omega: f64) -> Transition {
+        let (v, omega) = match self.config.observation.previous_command {
+            Some([rv, rw]) if self.config.clip_commands => (
+                v.max(f64::from(rv.lo)).min(f64::from(rv.hi)),
+                omega.max(f64::from(rw.lo)).min(f64::from(rw.hi)),
+            ),
+            _ => (v, omega),
+        };
+        self.sent_command = Action { v: v as f32, omega: omega as f32 };
         let before = self.shaping_distance();
         let motion = self.drive(v, omega);
         self.pose = motion.pose;
@@ -411,6 +437,45 @@ mod tests {
         let mut eval = Env::new(room(), EpisodeConfig::evaluation(), 1);
         eval.reset_to(0, start, target);
         assert_eq!(eval.step(0.7, 0.0).outcome, Some(Outcome::Crash));
+    }
+
+    #[test]
+    fn the_previous_command_is_what_was_sent_clipped_to_the_policys_ranges_when_asked() {
+        use policy_core::obs::ActionRange;
+        let ranges = [ActionRange { lo: 0.0, hi: 0.7 }, ActionRange { lo: -1.5, hi: 1.5 }];
+        let observation = ObsConfig::PAPER.with_previous_command(ranges);
+        for clip in [false, true] {
+            let config = EpisodeConfig {
+                observation,
+                clip_commands: clip,
+                ..EpisodeConfig::training(RewardKind::Sparse)
+            };
+            let mut env = Env::new(room(), config, 1);
+            env.reset_to(0, [3.0, 2.0, 0.0], [5.0, 3.0]);
+            assert_eq!(env.previous_command(), Action::STOP);
+            env.step(-0.15, 2.0);
+            let sent = if clip { Action { v: 0.0, omega: 1.5 } } else { Action { v: -0.15, omega: 2.0 } };
+            assert_eq!(env.previous_command(), sent, "clip {clip}");
+            // Clipped, the robot did not back off: it only turned in place, at 1.5 rad/s.
+            let moved = (env.pose()[0] - 3.0).abs();
+            assert_eq!(moved < 1e-9, clip, "moved {moved}");
+            if clip {
+                assert!((env.pose()[2] - 0.3).abs() < 1e-9, "{:?}", env.pose());
+            }
+            // The observation reads it back over the ranges: v -0.15 and 0 both read -1.
+            let mut obs = [0.0f32; 40];
+            env.observe(&mut obs).unwrap();
+            // (omega 2.0 unclipped clamps to the top of its range as well.)
+            assert_eq!((obs[38], obs[39]), (-1.0, 1.0));
+            env.reset_to(0, [3.0, 2.0, 0.0], [5.0, 3.0]);
+            assert_eq!(env.previous_command(), Action::STOP);
+        }
+        // Without the ranges nothing is clipped, whatever the flag says.
+        let config = EpisodeConfig { clip_commands: true, ..EpisodeConfig::training(RewardKind::Sparse) };
+        let mut env = Env::new(room(), config, 1);
+        env.reset_to(0, [3.0, 2.0, 0.0], [5.0, 3.0]);
+        env.step(-0.15, 2.0);
+        assert_eq!(env.previous_command(), Action { v: -0.15, omega: 2.0 });
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Zero-copy decoding and validation of a weights file.
 
+use super::legacy::HeaderV2;
 use super::{
     ACTIONS, Activation, FORMAT_VERSION, Header, LayerRecord, MAGIC, MAX_LAYERS, Malformation, NumericKind,
     OLDEST_FORMAT_VERSION,
@@ -183,8 +184,13 @@ impl<'a> Model<'a> {
 
     /// Parses and validates the postcard body (header and layers) of a file of `version`.
     fn from_body(body: &'a [u8], version: u16) -> Result<Self, DecodeError> {
-        let (header, mut rest) = postcard::take_from_bytes::<Header<'a>>(body)
-            .map_err(|error| DecodeError::Malformed { part: Part::Header, error: Malformation::of(error) })?;
+        let malformed = |error| DecodeError::Malformed { part: Part::Header, error: Malformation::of(error) };
+        let (header, mut rest) = if version < 3 {
+            postcard::take_from_bytes::<HeaderV2<'a>>(body).map(|(h, rest)| (Header::from(h), rest))
+        } else {
+            postcard::take_from_bytes::<Header<'a>>(body)
+        }
+        .map_err(malformed)?;
         validate_header(&header)?;
         let mut layers = [LayerRecord::EMPTY; MAX_LAYERS];
         let widths = header.layer_sizes.windows(2);
@@ -260,7 +266,7 @@ fn validate_header(header: &Header<'_>) -> Result<(), HeaderError> {
         return Err(HeaderError::OutputWidth { found: output });
     }
     for (index, range) in header.actions.iter().enumerate() {
-        if !(range.lo.is_finite() && range.hi.is_finite() && range.lo < range.hi) {
+        if !range.is_valid() {
             return Err(HeaderError::ActionRange { index });
         }
     }

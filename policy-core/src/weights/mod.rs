@@ -15,21 +15,24 @@
 
 mod decode;
 mod encode;
+mod legacy;
 mod malformation;
 
 pub use decode::{DecodeError, HeaderError, LayerField, Model, Part};
 pub use encode::{EncodeError, encode, encoded_len};
 pub use malformation::Malformation;
 
+pub use crate::action::ActionRange;
 use crate::obs::ObsConfig;
 use serde::{Deserialize, Serialize};
 
 /// First four bytes of every weights file: "RIPW", Reinforced-Imitation Policy Weights.
 pub const MAGIC: [u8; 4] = *b"RIPW";
 
-/// The format version this crate writes. Version 2 stores the int8 outputs of hidden tanh
-/// layers at scale 1/127, so that tanh's +/-1 is exactly +/-127.
-pub const FORMAT_VERSION: u16 = 2;
+/// The format version this crate writes. Version 3 adds the observation's
+/// `previous_command` (an option after `target_cap`); version 2 stores the int8 outputs of
+/// hidden tanh layers at scale 1/127, so that tanh's +/-1 is exactly +/-127.
+pub const FORMAT_VERSION: u16 = 3;
 
 /// The oldest format version this crate reads. Version 1 differs from 2 in one thing: hidden
 /// tanh layers of int8 files give their output at scale 1/128 (TFLite's tanh output scale),
@@ -63,22 +66,6 @@ pub enum Activation {
     Tanh,
     /// max(0, x) (the V2R-style variant's 3x512 ReLU trunk).
     Relu,
-}
-
-/// Physical range of one action: the output tanh t in [-1, 1] becomes `lo + (hi - lo)(t + 1)/2`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ActionRange {
-    /// Value at t = -1.
-    pub lo: f32,
-    /// Value at t = +1.
-    pub hi: f32,
-}
-
-impl ActionRange {
-    /// `lo + (hi - lo)(t + 1)/2`.
-    pub fn denormalise(&self, t: f32) -> f32 {
-        self.lo + (self.hi - self.lo) * (t + 1.0) * 0.5
-    }
 }
 
 /// Where a model came from.

@@ -140,7 +140,7 @@ pub fn bench_baseline(params: &Checked, policy: &Policy<'_>, maps: Vec<(World, V
                 let (v, omega) = move_base.command(pose, target, scan, &laser);
                 baseline_s.push(started.elapsed().as_secs_f64());
                 let started = Instant::now();
-                let _ = std::hint::black_box(policy.step(scan, relative, &mut ws));
+                let _ = std::hint::black_box(policy.step(scan, relative, policy_core::Action::STOP, &mut ws));
                 policy_s.push(started.elapsed().as_secs_f64());
                 if env.step(v, omega).outcome.is_some() {
                     break;

@@ -160,8 +160,9 @@ pub fn bench_learn(
     iterations: usize,
     bc_steps: usize,
 ) -> Result<LearnBench, Box<dyn std::error::Error>> {
+    use crate::architecture::IL_ACTIONS;
     use crate::demos::Demonstrations;
-    use crate::il::{BcConfig, IL_ACTIONS, train_bc};
+    use crate::il::{BcConfig, train_bc};
     use crate::rl::learner::Learner;
     use crate::rl::setup::{Start, initial_networks, training_worlds};
     let Start { policy, value, .. } = initial_networks(&config, None)?;

@@ -1,7 +1,7 @@
 //! `trainer export`: write a weights file.
 
 use super::args::Architecture;
-use crate::export::{ExportSpec, SEED_RL_ACTIONS, current_commit, export};
+use crate::export::{ExportSpec, current_commit, export};
 use crate::params::MlpParams;
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
@@ -113,7 +113,7 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         numeric,
         hidden_activation: architecture.file_activation(),
         observation,
-        actions: SEED_RL_ACTIONS,
+        actions: architecture.from_scratch_actions(),
         provenance: Provenance {
             model: &name,
             recipe: &recipe,

@@ -3,7 +3,6 @@
 use super::args::Architecture;
 use crate::demos::Demonstrations;
 use crate::il::{BcConfig, clone_to_weights};
-use crate::nn::Activation;
 use navsim::files::write_atomically;
 use std::path::PathBuf;
 
@@ -89,8 +88,7 @@ pub fn il(args: &IlArgs) -> Result<(), Box<dyn std::error::Error>> {
         )
         .into());
     }
-    let relu = args.architecture.hidden_activation() == Activation::Relu;
-    let (file, log) = clone_to_weights(&data, &args.hidden, relu, config, &name, &recipe)?;
+    let (file, log) = clone_to_weights(&data, args.architecture, &args.hidden, config, &name, &recipe)?;
     if let Some(last) = log.last() {
         eprintln!(
             "after {} steps: train L1 {:.4}, validation L1 {:.4}",

@@ -133,7 +133,7 @@ impl RlArgs {
             max_kl: self.max_kl,
             fisher_subsample: self.fisher_subsample,
             hidden: self.hidden.clone(),
-            v2r: self.architecture == Architecture::V2r,
+            architecture: self.architecture,
             seed: self.seed,
             checkpoint_every: self.checkpoint_every,
             ..RlConfig::default()

@@ -54,7 +54,7 @@ pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
                     s.maps_summary()
                 )
             });
-            let arch = if r.v2r { "V2R" } else { "paper" };
+            let arch = format!("{:?}", r.architecture);
             println!("{:<20} {:<10} {:<34} {:<6} {}", r.name, r.demos.unwrap_or("-"), rl, arch, r.paper);
         }
         return Ok(());

@@ -17,17 +17,11 @@ pub mod graphdef;
 pub mod numpy;
 pub mod pickle;
 
+use crate::architecture::IL_ACTIONS;
 use crate::export::{ExportError, ExportSpec, SEED_RL_ACTIONS, export};
 use crate::params::{Dense, MlpParams};
 use policy_core::obs::ObsConfig;
 use policy_core::weights::{ActionRange, Activation, NumericKind, Provenance};
-
-/// The seed IL graph's action ranges: v = 0.55 tanh + 0.35, omega = (pi/2) tanh (the
-/// graph's `prediction` scale and offset constants).
-pub const SEED_IL_ACTIONS: [ActionRange; 2] = [
-    ActionRange { lo: -0.2, hi: 0.9 },
-    ActionRange { lo: -std::f32::consts::FRAC_PI_2, hi: std::f32::consts::FRAC_PI_2 },
-];
 
 /// Why an import failed.
 #[derive(Debug)]
@@ -140,7 +134,7 @@ pub fn il_graph_params(graph: &[u8]) -> Result<MlpParams, ImportError> {
 
 /// The f32 weights file of a frozen seed IL graph.
 pub fn il_graph_weights(graph: &[u8], source: Source<'_>) -> Result<Vec<u8>, ImportError> {
-    weights_file(&il_graph_params(graph)?, SEED_IL_ACTIONS, source)
+    weights_file(&il_graph_params(graph)?, IL_ACTIONS, source)
 }
 
 #[cfg(test)]

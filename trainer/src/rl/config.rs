@@ -2,6 +2,7 @@
 //! that default (seed = ethz-asl/rl-navigation, `scripts/options.py` unless noted; see
 //! `docs/seed-code-facts.md` §3-4).
 
+use crate::architecture::Architecture;
 use crate::nn::Activation;
 use navsim::sim::domain::Domain;
 use navsim::sim::env::RewardKind;
@@ -101,9 +102,9 @@ pub struct RlConfig {
     /// Hidden widths of the policy and value networks: the paper's 1000, 300, 100 (tanh);
     /// V2R: 512, 512, 512 (ReLU).
     pub hidden: Vec<usize>,
-    /// ReLU hidden layers and 10 laser sectors (the seed's `tai`, V2R-style architecture)
-    /// instead of tanh and 36 sectors.
-    pub v2r: bool,
+    /// The observation pipeline, the hidden activation and whether commands are clipped to
+    /// the policy's ranges ([`Architecture`]; version 3 checkpoints' `v2r` flag).
+    pub architecture: Architecture,
     /// Seed of the initialisation, the episodes and the action noise.
     pub seed: u64,
     /// Write a checkpoint every this many iterations (and after the last).
@@ -116,8 +117,8 @@ pub struct RlConfig {
 
 impl RlConfig {
     /// The observation pipeline and hidden activation of this configuration.
-    pub fn architecture(&self) -> (ObsConfig, Activation) {
-        if self.v2r { (ObsConfig::V2R, Activation::Relu) } else { (ObsConfig::PAPER, Activation::Tanh) }
+    pub fn network(&self) -> (ObsConfig, Activation) {
+        (self.architecture.observation(), self.architecture.hidden_activation())
     }
 }
 
@@ -146,7 +147,7 @@ impl Default for RlConfig {
             initial_std: [0.5, 0.75],
             center_advantages: true,
             hidden: vec![1000, 300, 100],
-            v2r: false,
+            architecture: Architecture::Paper,
             seed: 1,
             checkpoint_every: 5,
             domain: Domain::OFF,

@@ -16,8 +16,12 @@ pub const CALIBRATION_STEPS: usize = 4000;
 /// steps of its own (stochastic) behaviour, so the int8 scales cover the states it visits.
 pub fn calibration_observations(c: &Checkpoint) -> Result<Vec<Vec<f32>>, Box<dyn std::error::Error>> {
     let policy = c.gaussian_policy()?;
-    let (observation, _) = c.config.architecture();
-    let config = EpisodeConfig { observation, ..EpisodeConfig::training(c.config.reward.into()) };
+    let (observation, _) = c.config.network();
+    let config = EpisodeConfig {
+        observation,
+        clip_commands: c.config.architecture.clips_commands(),
+        ..EpisodeConfig::training(c.config.reward.into())
+    };
     let batch = collect(
         &policy,
         &training_worlds(&c.config)?,
@@ -40,7 +44,7 @@ pub fn export_checkpoint(
         NumericKind::Int8 => calibration_observations(c)?,
         NumericKind::F32 => Vec::new(),
     };
-    let (observation, _) = c.config.architecture();
+    let (observation, _) = c.config.network();
     let recipe = format!(
         "rl {:?} reward={:?} maps={} penalty={} init={}",
         c.config.algorithm,

@@ -118,9 +118,10 @@ impl Learner {
     pub fn episode_config(&self) -> EpisodeConfig {
         EpisodeConfig {
             collision_penalty: self.config.collision_penalty,
-            observation: self.config.architecture().0,
+            observation: self.config.network().0,
             observation_only: true,
             domain: self.config.domain,
+            clip_commands: self.config.architecture.clips_commands(),
             ..EpisodeConfig::training(self.config.reward.into())
         }
     }

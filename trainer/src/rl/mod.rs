@@ -18,6 +18,7 @@ pub mod gaussian;
 pub mod learner;
 pub mod rollout;
 pub mod run;
+pub mod selection;
 pub mod settings;
 pub mod setup;
 pub mod value;

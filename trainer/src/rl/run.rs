@@ -1,5 +1,7 @@
 //! A training run on disk: a folder with `config.json` (the settings, for people),
-//! `metrics.csv` (one row per iteration) and `checkpoint.bin` (the latest checkpoint).
+//! `metrics.csv` (one row per iteration) and `checkpoint.bin` (the latest checkpoint); with
+//! a selection ([`Run::select_every`]), also `selection.csv` (the mean action's score every
+//! few iterations, [`super::selection`]) and `best.bin` (the checkpoint of the best score).
 //!
 //! A killed run resumes from its checkpoint: the rows after it are dropped from the CSV and
 //! recomputed, and since every iteration's randomness depends only on the run seed and the
@@ -9,6 +11,7 @@
 use super::checkpoint::{Checkpoint, NetState};
 use super::config::RlConfig;
 use super::learner::{IterationStats, Learner};
+use super::selection::{Score, SelectionSet};
 use super::setup::{Start, initial_networks, training_worlds};
 use crate::nn::Activation;
 use navsim::files::write_atomically;
@@ -22,6 +25,17 @@ use std::time::Instant;
 pub const CHECKPOINT: &str = "checkpoint.bin";
 /// Metrics file name.
 pub const METRICS: &str = "metrics.csv";
+/// The selection's scores.
+pub const SELECTION: &str = "selection.csv";
+/// The checkpoint of the best selection score.
+pub const BEST: &str = "best.bin";
+
+/// Scoring the mean action every `every` iterations on `set`, keeping the best.
+struct Selection {
+    every: usize,
+    set: SelectionSet,
+    best: Option<Score>,
+}
 
 type Error = Box<dyn std::error::Error>;
 
@@ -34,6 +48,7 @@ pub struct Run {
     pub iteration: usize,
     elapsed: f64,
     init: String,
+    selection: Option<Selection>,
 }
 
 /// How [`Run::train`] ended.
@@ -61,7 +76,7 @@ impl Run {
         // Empty until the first row, which brings the header (MetricsRow's field names).
         write_atomically(&dir.join(METRICS), b"")?;
         let learner = Learner::new(config, policy, value, worlds);
-        Ok(Run { dir: dir.into(), learner, iteration: 0, elapsed: 0.0, init })
+        Ok(Run { dir: dir.into(), learner, iteration: 0, elapsed: 0.0, init, selection: None })
     }
 
     /// Resumes the run in `dir` from its checkpoint.
@@ -88,7 +103,62 @@ impl Run {
             .collect();
         let kept = if kept.is_empty() { String::new() } else { kept.join("\n") + "\n" };
         write_atomically(&metrics, kept.as_bytes())?;
-        Ok(Run { dir: dir.into(), learner, iteration: c.iteration, elapsed: c.elapsed_seconds, init: c.init })
+        Ok(Run {
+            dir: dir.into(),
+            learner,
+            iteration: c.iteration,
+            elapsed: c.elapsed_seconds,
+            init: c.init,
+            selection: None,
+        })
+    }
+
+    /// Scores the mean action on the fixed selection set ([`SelectionSet::fixed`]) every
+    /// `every` iterations and after the last, into `selection.csv`, and keeps the checkpoint
+    /// of the best score as `best.bin`. A resumed run reads back the scores up to its
+    /// checkpoint (later rows are recomputed) and the best among them.
+    pub fn select_every(mut self, every: usize) -> Result<Self, Error> {
+        let path = self.dir.join(SELECTION);
+        let mut kept = Vec::new();
+        if path.exists() {
+            for row in csv::Reader::from_path(&path)?.deserialize::<Score>() {
+                let row = row.map_err(|e| format!("{}: {e}", path.display()))?;
+                if row.iteration <= self.iteration {
+                    kept.push(row);
+                }
+            }
+        }
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        for row in &kept {
+            csv.serialize(row)?;
+        }
+        write_atomically(&path, &csv.into_inner().map_err(|e| e.to_string())?)?;
+        let best = kept.iter().fold(None::<Score>, |best, row| match best {
+            Some(b) if !row.beats(&b) => Some(b),
+            _ => Some(*row),
+        });
+        self.selection = Some(Selection { every: every.max(1), set: SelectionSet::fixed()?, best });
+        Ok(self)
+    }
+
+    /// Scores the current state if the selection asks for it now; keeps it if it is the best.
+    fn select(&mut self, last: bool) -> Result<Option<Score>, Error> {
+        let checkpoint = self.checkpoint();
+        let Some(selection) = self.selection.as_mut() else { return Ok(None) };
+        if !(self.iteration.is_multiple_of(selection.every) || last) {
+            return Ok(None);
+        }
+        let score = selection.set.score(&checkpoint)?;
+        let path = self.dir.join(SELECTION);
+        let file = std::fs::OpenOptions::new().append(true).create(true).open(&path)?;
+        let mut csv = csv::WriterBuilder::new().has_headers(file.metadata()?.len() == 0).from_writer(file);
+        csv.serialize(score)?;
+        csv.flush()?;
+        if selection.best.is_none_or(|best| score.beats(&best)) {
+            checkpoint.save(&self.dir.join(BEST))?;
+            selection.best = Some(score);
+        }
+        Ok(Some(score))
     }
 
     /// The checkpoint of the current state.
@@ -139,7 +209,7 @@ impl Run {
                 stats.steps as f64 / seconds,
             ))?;
             csv.flush()?;
-            let summary = format!(
+            let mut summary = format!(
                 "success {:.2} crash {:.2} J_C {:.2} case {} kl {:.4} {:.1} s/it",
                 stats.success_rate,
                 stats.crash_rate,
@@ -148,6 +218,12 @@ impl Run {
                 stats.kl,
                 seconds
             );
+            if let Some(score) = self.select(self.iteration == total)? {
+                summary += &format!(
+                    "; mean action: success {:.2} timeout {:.2} crash {:.2}",
+                    score.success, score.timeout, score.crash
+                );
+            }
             if bar.is_hidden() {
                 eprintln!("iteration {}/{total}: {summary}", self.iteration);
             }

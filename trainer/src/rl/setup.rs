@@ -3,7 +3,7 @@
 use super::checkpoint::{Checkpoint, CheckpointError, NetState};
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
-use crate::export::{SEED_RL_ACTIONS, import_f32};
+use crate::export::import_f32;
 use crate::nn::{Activation, Mlp};
 use crate::params::MlpParams;
 use navsim::sim::world::World;
@@ -25,7 +25,7 @@ pub struct Start {
 
 /// A fresh value network (the seed never jump-starts it: `Critic(..., filename=None)`).
 pub fn fresh_value(config: &RlConfig) -> Mlp {
-    let (observation, hidden) = config.architecture();
+    let (observation, hidden) = config.network();
     let mut sizes = vec![observation.observation_len()];
     sizes.extend(&config.hidden);
     sizes.push(1);
@@ -43,14 +43,14 @@ pub fn fresh_value(config: &RlConfig) -> Mlp {
 /// `trainer rl --init CHECKPOINT --set initial_std=...`, say) does not start its critic from
 /// nothing.
 pub fn initial_networks(config: &RlConfig, init: Option<&Path>) -> Result<Start, Error> {
-    let (observation, hidden) = config.architecture();
+    let (observation, hidden) = config.network();
     let log_std = config.initial_std.map(f64::ln);
     let Some(path) = init else {
         let mut sizes = vec![observation.observation_len()];
         sizes.extend(&config.hidden);
         sizes.push(2);
         let net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), hidden, Activation::Tanh);
-        let policy = GaussianPolicy { net, log_std, actions: SEED_RL_ACTIONS };
+        let policy = GaussianPolicy { net, log_std, actions: config.architecture.from_scratch_actions() };
         return Ok(Start { policy, value: fresh_value(config), init: "he".into() });
     };
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -113,6 +113,7 @@ pub fn training_worlds(config: &RlConfig) -> Result<Arc<Vec<World>>, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::export::SEED_RL_ACTIONS;
     use crate::params::MlpParams;
 
     fn config() -> RlConfig {

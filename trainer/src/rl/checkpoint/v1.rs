@@ -3,6 +3,7 @@
 //! must be spelt out. Never change it; a new version gets a layout of its own.
 
 use super::NetState;
+use crate::architecture::Architecture;
 use crate::rl::config::{Algorithm, Reward, RlConfig};
 use navsim::sim::domain::Domain;
 use policy_core::weights::ActionRange;
@@ -80,7 +81,7 @@ impl From<Checkpoint> for super::Checkpoint {
                 initial_std: c.initial_std,
                 center_advantages: c.center_advantages,
                 hidden: c.hidden,
-                v2r: c.v2r,
+                architecture: if c.v2r { Architecture::V2r } else { Architecture::Paper },
                 seed: c.seed,
                 checkpoint_every: c.checkpoint_every,
                 domain: Domain::OFF,

@@ -68,6 +68,16 @@ pub enum State {
 }
 
 impl State {
+    /// The state's name in reports and recordings.
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Idle => "idle",
+            State::Driving => "driving",
+            State::GoalReached => "goal_reached",
+            State::SafetyStop => "safety_stop",
+        }
+    }
+
     /// Code of the state in the CAN status frame.
     pub fn code(self) -> u8 {
         match self {
@@ -96,6 +106,9 @@ pub struct Cycle {
     pub safety: Option<Limited>,
     /// The command that will be sent (a stop unless driving).
     pub command: BaseControl,
+    /// The same as (v, omega), m/s and rad/s, after every layer ([`Action::STOP`] unless
+    /// driving).
+    pub sent: Action,
     /// The supervisor's verdict.
     pub stops: Stops,
     /// Distance to the goal, m (odometry).
@@ -235,6 +248,11 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         self.state
     }
 
+    /// The last complete scan, in beam order (NaN before the first).
+    pub fn scan(&self) -> &[f32] {
+        &self.scan
+    }
+
     /// Bytes from the laser, received at `now_ms`.
     pub fn on_laser_bytes(&mut self, mut bytes: &[u8], now_ms: u64) {
         while !bytes.is_empty() {
@@ -369,6 +387,7 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
             reverse_limited,
             safety,
             command: self.safe_command(now_ms),
+            sent: self.sent,
             stops,
             distance_to_goal: distance,
         })

@@ -8,6 +8,7 @@ use firmware_sim::sil::realtime::{Devices, OutputFaults, VirtualRobot};
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
 use firmware_sim::{WeightsFile, compare, drive, hil, infer, pil, synthetic, tools, visited};
+use navsim::rollout::Recording;
 use std::io;
 use std::io::Read;
 use std::path::PathBuf;
@@ -99,6 +100,10 @@ enum Command {
         /// Run the controller without its rear limit (on by default, as in the firmware).
         #[arg(long)]
         no_rear_limit: bool,
+        /// Record every episode as MCAP (the map, the scan the controller decoded, the base's
+        /// true pose, the target, the command before and after the layers, the state).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -470,17 +475,23 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             no_escape,
             no_detour,
             no_rear_limit,
+            record,
             json,
         } => {
-            let file = WeightsFile::read(&policy)?;
             let faults = Faults::parse(&faults)?;
+            let file = WeightsFile::read(&policy)?;
             let link = match link {
                 Link::Memory => LinkKind::Memory,
                 Link::Pty => LinkKind::Pty,
             };
             let layers = layer_config(no_safety_field, no_escape, no_detour, no_rear_limit);
             let config = SilConfig { faults, seed, link, layers };
-            let r = report::run(&file.policy()?, &maps, episodes, config)?;
+            let laser = navsim::sim::LaserSpec::UTM30LX;
+            let mut recording = record.as_deref().map(|path| Recording::create(path, &laser)).transpose()?;
+            let r = report::run(&file.policy()?, &maps, episodes, config, recording.as_mut())?;
+            if let Some(recording) = recording {
+                recording.finish()?;
+            }
             if json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {

@@ -23,7 +23,7 @@ fn visited_states_are_the_steps_of_the_evaluation_episodes() {
     let mut env = Env::new(Arc::new(vec![world]), EpisodeConfig::evaluation(), 0);
     let mut expected = Vec::new();
     for pair in &pairs[..3] {
-        let run = run_policy(&policy, &mut env, *pair, None);
+        let run = run_policy(&policy, &mut env, *pair, None, None);
         let steps = run.commands.len();
         expected.extend(run.poses[..steps].iter().map(|&pose| target_in_robot_frame(pose, pair.target)));
     }

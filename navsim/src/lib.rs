@@ -9,11 +9,13 @@
 //! - [`pairs`]: the fixed start/target pairs every model is evaluated on;
 //! - [`rollout`]: a policy driven through an episode on a pair, as the evaluation scores it;
 //! - [`files`]: the atomic file writer every tool's output goes through;
+//! - [`record`]: MCAP recordings of closed-loop runs, for Foxglove;
 //! - [`stats`]: the percentiles the tools report.
 
 pub mod files;
 pub mod maps;
 pub mod pairs;
+pub mod record;
 pub mod rng;
 pub mod rollout;
 pub mod sim;

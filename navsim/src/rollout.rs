@@ -7,8 +7,11 @@
 
 use crate::maps::episodes::EpisodeTrace;
 use crate::pairs::Pair;
+use crate::record::{ControllerStatus, Episode, LaserGeometry, Period, RecordError, Recorder};
+use crate::sim::LaserSpec;
 use crate::sim::env::{Env, Outcome};
 use crate::sim::robot::Pose;
+use crate::sim::world::World;
 use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
 
@@ -66,6 +69,13 @@ pub struct Sent {
     pub reverse_limited: bool,
 }
 
+impl Sent {
+    /// A command no layer changed.
+    pub fn unchanged(v: f32, omega: f32) -> Self {
+        Sent { v, omega, limited: false, escaped: false, detoured: false, reverse_limited: false }
+    }
+}
+
 /// The firmware controller's layers between the policy and the base, for one episode:
 /// `(scan, target, v, omega)` in (the whole scan, the target in the robot frame), what is
 /// sent out. Stateful, since the detour and the deadlock escape remember what they saw.
@@ -73,40 +83,165 @@ pub type CommandLayers<'a> = &'a mut dyn FnMut(&[f32], [f32; 2], f32, f32) -> Se
 
 /// Runs the policy (deterministic action: the mean) from a pair until the episode ends,
 /// through `layers` when given (as the firmware's controller runs its deadlock escape and
-/// safety field, on the whole scan).
+/// safety field, on the whole scan), every period into `recording` when given.
 pub fn run_policy(
     policy: &Policy<'_>,
     env: &mut Env,
     pair: Pair,
     mut layers: Option<CommandLayers<'_>>,
+    mut recording: Option<&mut Recording>,
 ) -> EpisodeRun {
     env.reset_to(env.world_index(), pair.start, pair.target);
+    if let Some(recording) = recording.as_deref_mut() {
+        recording.begin(env.world(), pair);
+    }
     let mut ws = DefaultWorkspace::new();
     let (mut poses, mut commands) = (vec![pair.start], Vec::new());
     let (mut interventions, mut escapes, mut detours, mut reverse_limits) = (0, 0, 0, 0);
     loop {
         let (target, previous) = (env.relative_target(), env.previous_command());
-        let (v, w) = match policy.step(env.scan(), target, previous, &mut ws) {
-            Ok((a, _)) => match layers.as_mut() {
-                Some(layers) => {
-                    let sent = layers(env.last_scan(), [target.x, target.y], a.v, a.omega);
-                    interventions += usize::from(sent.limited);
-                    escapes += usize::from(sent.escaped);
-                    detours += usize::from(sent.detoured);
-                    reverse_limits += usize::from(sent.reverse_limited);
-                    (sent.v, sent.omega)
-                }
-                None => (a.v, a.omega),
-            },
+        let action = policy.step(env.scan(), target, previous, &mut ws).ok().map(|(a, _)| a);
+        let sent = match (action, layers.as_mut()) {
+            (Some(a), Some(layers)) => layers(env.last_scan(), [target.x, target.y], a.v, a.omega),
+            (Some(a), None) => Sent::unchanged(a.v, a.omega),
             // The firmware stops on an error; the simulated robot does the same.
-            Err(_) => (0.0, 0.0),
+            (None, _) => Sent::unchanged(0.0, 0.0),
         };
-        let (v, w) = (f64::from(v), f64::from(w));
+        interventions += usize::from(sent.limited);
+        escapes += usize::from(sent.escaped);
+        detours += usize::from(sent.detoured);
+        reverse_limits += usize::from(sent.reverse_limited);
+        if let Some(recording) = recording.as_deref_mut() {
+            let state = if action.is_some() { "driving" } else { "safety_stop" };
+            let policy = action.map(|a| (a.v, a.omega));
+            recording.period(env.last_scan(), env.pose(), env.target(), policy, sent, state);
+        }
+        let (v, w) = (f64::from(sent.v), f64::from(sent.omega));
         let t = env.step(v, w);
         commands.push((v, w));
         poses.push(env.pose());
         if let Some(outcome) = t.outcome {
+            if let Some(recording) = recording.as_deref_mut() {
+                let (pose, target) = (env.pose(), env.target());
+                recording.end(env.scan(), pose, target, outcome);
+            }
             return EpisodeRun { outcome, poses, commands, interventions, escapes, detours, reverse_limits };
         }
+    }
+}
+
+/// A simulated run being recorded ([`crate::record`]): the recorder, the run's simulated clock
+/// and the first write error, after which nothing more is written (the run goes on; the
+/// caller reports the error at the end).
+pub struct Recording {
+    recorder: Option<Recorder>,
+    clock_ns: u64,
+    episodes: usize,
+    error: Option<RecordError>,
+}
+
+/// Control period, ns.
+const PERIOD_NS: u64 = policy_core::robot::PERIOD_MS * 1_000_000;
+/// Simulated time between two recorded episodes, ns.
+const EPISODE_GAP_NS: u64 = 1_000_000_000;
+
+impl Recording {
+    /// A recording into `path`, in the map frame, of scans of `laser`.
+    pub fn create(path: &std::path::Path, laser: &LaserSpec) -> Result<Self, RecordError> {
+        let geometry = LaserGeometry {
+            angle_min: laser.angle_min,
+            angle_increment: laser.angle_increment,
+            forward_offset: laser.forward_offset,
+        };
+        let recorder = Recorder::create(path, "map", geometry)?;
+        Ok(Recording { recorder: Some(recorder), clock_ns: 0, episodes: 0, error: None })
+    }
+
+    fn keep(&mut self, result: Result<(), RecordError>) {
+        if let Err(e) = result {
+            self.error.get_or_insert(e);
+            self.recorder = None;
+        }
+    }
+
+    /// The start of an episode on `world`: its map and pair.
+    pub fn begin(&mut self, world: &World, pair: Pair) {
+        let Some(recorder) = self.recorder.as_mut() else { return };
+        let episode =
+            Episode { index: self.episodes, map: world.name(), start: pair.start, target: pair.target };
+        let result = recorder
+            .map(self.clock_ns, world.grid())
+            .and_then(|()| recorder.episode(self.clock_ns, &episode));
+        self.episodes += 1;
+        self.keep(result);
+    }
+
+    /// One period: the scan the controller read, the true pose and the target (map frame),
+    /// the policy's command (when it ran), what was sent and the controller's state.
+    pub fn period(
+        &mut self,
+        scan: &[f32],
+        pose: Pose,
+        target: [f64; 2],
+        policy: Option<(f32, f32)>,
+        sent: Sent,
+        state: &str,
+    ) {
+        let Some(recorder) = self.recorder.as_mut() else { return };
+        let status = ControllerStatus {
+            state,
+            distance_to_goal: Some((target[0] - pose[0]).hypot(target[1] - pose[1])),
+            safety_limited: sent.limited,
+            escaping: sent.escaped,
+            detouring: sent.detoured,
+            reverse_limited: sent.reverse_limited,
+        };
+        let period = Period {
+            time_ns: self.clock_ns,
+            scan,
+            pose,
+            target: Some(target),
+            policy,
+            sent: (sent.v, sent.omega),
+            status,
+        };
+        let result = recorder.period(&period);
+        self.clock_ns += PERIOD_NS;
+        self.keep(result);
+    }
+
+    /// The end of an episode: the scan from where it ended and how.
+    pub fn end(&mut self, scan: &[f32], pose: Pose, target: [f64; 2], outcome: Outcome) {
+        let Some(recorder) = self.recorder.as_mut() else { return };
+        let state = match outcome {
+            Outcome::Success => "success",
+            Outcome::Timeout => "timeout",
+            Outcome::Crash => "crash",
+        };
+        let status = ControllerStatus {
+            state,
+            distance_to_goal: Some((target[0] - pose[0]).hypot(target[1] - pose[1])),
+            ..ControllerStatus::default()
+        };
+        let period = Period {
+            time_ns: self.clock_ns,
+            scan,
+            pose,
+            target: Some(target),
+            policy: None,
+            sent: (0.0, 0.0),
+            status,
+        };
+        let result = recorder.period(&period);
+        self.clock_ns += EPISODE_GAP_NS;
+        self.keep(result);
+    }
+
+    /// Closes the file; the first error of the run, if any.
+    pub fn finish(self) -> Result<(), RecordError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        self.recorder.map_or(Ok(()), Recorder::finish)
     }
 }

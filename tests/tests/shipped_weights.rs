@@ -136,6 +136,7 @@ fn the_default_policy_navigates_the_test_maps_as_its_evaluation_record_says() {
                 world,
                 &pairs[..PAIRS],
                 EpisodeConfig::evaluation(),
+                None,
             ));
         }
         let r = summarise(&episodes);

@@ -40,6 +40,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
             World::new(map.name.clone(), map.grid.clone()),
             pairs,
             EpisodeConfig::evaluation(),
+            None,
         );
         let config = SilConfig {
             layers: controller::layers::LayerConfig {

@@ -13,7 +13,7 @@ use controller::layers::{LayerConfig, Layers, LayersError};
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
-use navsim::rollout::{EpisodeRun, Sent, run_policy};
+use navsim::rollout::{EpisodeRun, Recording, Sent, run_policy};
 use navsim::sim::LaserSpec;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::robot::PERIOD;
@@ -123,12 +123,17 @@ pub enum Driver<'a> {
 }
 
 impl Driver<'_> {
-    /// Runs the episode of `pair` on `env` to its end; the baseline's counts are zero for a
-    /// policy.
-    pub fn run(self, env: &mut Env, pair: Pair) -> (EpisodeRun, baseline::MoveBaseCounts) {
+    /// Runs the episode of `pair` on `env` to its end, a policy's into `recording` when given;
+    /// the baseline's counts are zero for a policy.
+    pub fn run(
+        self,
+        env: &mut Env,
+        pair: Pair,
+        recording: Option<&mut Recording>,
+    ) -> (EpisodeRun, baseline::MoveBaseCounts) {
         match self {
             Driver::Policy { policy, layers } => {
-                (run_through_controller(policy, env, pair, layers), Default::default())
+                (run_through_controller(policy, env, pair, layers, recording), Default::default())
             }
             Driver::MoveBase(params) => {
                 let episode = baseline::run_move_base(params, env, pair);
@@ -166,14 +171,15 @@ pub fn layers_for(laser: &LaserSpec, config: LayerConfig) -> Result<Option<Layer
 }
 
 /// [`run_policy`] through the controller's `layers` when given, started afresh for the
-/// episode (so every episode is deterministic on its own).
+/// episode (so every episode is deterministic on its own), into `recording` when given.
 pub fn run_through_controller(
     policy: &Policy<'_>,
     env: &mut Env,
     pair: Pair,
     layers: Option<&Layers>,
+    recording: Option<&mut Recording>,
 ) -> EpisodeRun {
-    let Some(layers) = layers else { return run_policy(policy, env, pair, None) };
+    let Some(layers) = layers else { return run_policy(policy, env, pair, None, recording) };
     let mut layers = layers.clone();
     layers.reset();
     let mut send = |scan: &[f32], target: [f32; 2], v, omega| {
@@ -187,16 +193,18 @@ pub fn run_through_controller(
             reverse_limited: layered.reverse_limited,
         }
     };
-    run_policy(policy, env, pair, Some(&mut send))
+    run_policy(policy, env, pair, Some(&mut send), recording)
 }
 
 /// Evaluates `driver` on `pairs` of `world` (with the expert on each pair for the ratios),
-/// under `config` (normally [`EpisodeConfig::evaluation`]).
+/// under `config` (normally [`EpisodeConfig::evaluation`]), a policy's episodes into
+/// `recording` when given.
 pub fn evaluate_map(
     driver: Driver<'_>,
     world: World,
     pairs: &[Pair],
     config: EpisodeConfig,
+    mut recording: Option<&mut Recording>,
 ) -> Vec<Evaluated> {
     let worlds = Arc::new(vec![world]);
     let mut env = Env::new(worlds.clone(), config, 0);
@@ -205,7 +213,7 @@ pub fn evaluate_map(
     pairs
         .iter()
         .map(|&pair| {
-            let (run, baseline) = driver.run(&mut env, pair);
+            let (run, baseline) = driver.run(&mut env, pair, recording.as_deref_mut());
             let policy_measure = (env.path_length(), env.steps() as f64 * PERIOD);
             expert_env.reset_to(0, pair.start, pair.target);
             let reference = expert.run(&mut expert_env, |_, _| {});

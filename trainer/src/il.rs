@@ -168,6 +168,32 @@ pub fn train_bc(
     log
 }
 
+/// For an observation that reads the previous command: `data` with those inputs at 0 and
+/// `net`'s first-layer weights on them set to 0, which then stay 0 (their gradient is the
+/// input, 0), so that the cloned network ignores the previous command and RL alone learns to
+/// use it. Cloned with it, a network copies the expert's last command instead of reading the
+/// scan, since the expert's commands are smooth and the last one predicts the next best (the
+/// "copycat" form of causal confusion: de Haan et al., NeurIPS 2019; Wen et al., NeurIPS
+/// 2020). Measured on 20 clutter episodes, the network cloned with it crashed in 80% of them,
+/// the paper's network cloned from the same kind of demonstrations in 40%
+/// (`results/c1000+CPO_decisive/README.md`). `None` when the observation has no previous
+/// command.
+fn blind_to_previous_command(data: &Demonstrations, net: &mut Mlp) -> Option<Demonstrations> {
+    data.observation.previous_command?;
+    let len = data.observation.observation_len();
+    let command = len - 2..len;
+    let mut blind = data.clone();
+    for observation in blind.observations.chunks_exact_mut(len) {
+        observation[command.clone()].fill(0.0);
+    }
+    if let Some(first) = net.weights.first_mut() {
+        for column in command {
+            first.column_mut(column).fill(0.0);
+        }
+    }
+    Some(blind)
+}
+
 /// Behaviour cloning from scratch and export, the whole IL stage: a He-initialised network of
 /// `architecture` (its activation and output ranges, `hidden` widths) on `data`'s observation
 /// pipeline, trained by [`train_bc`], returned as an f32 weights file with its training log.
@@ -189,7 +215,8 @@ pub fn clone_to_weights(
     sizes.push(ACTIONS);
     let activation = architecture.hidden_activation();
     let mut net = Mlp::from_params(&MlpParams::he_init(&sizes, config.seed), activation, Activation::Tanh);
-    let log = train_bc(&mut net, data, config, architecture.actions());
+    let blind = blind_to_previous_command(data, &mut net);
+    let log = train_bc(&mut net, blind.as_ref().unwrap_or(data), config, architecture.actions());
     let spec = ExportSpec {
         numeric: NumericKind::F32,
         hidden_activation: architecture.file_activation(),
@@ -257,5 +284,39 @@ mod tests {
         let mut again =
             Mlp::from_params(&MlpParams::he_init(&[38, 64, 32, 2], 3), Activation::Tanh, Activation::Tanh);
         assert_eq!(train_bc(&mut again, &data, config, crate::architecture::IL_ACTIONS), log);
+    }
+
+    #[test]
+    fn a_network_that_reads_its_previous_command_is_cloned_blind_to_it() {
+        // An expert whose command is exactly its previous one: a copycat would learn that alone.
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let (mut observations, mut actions) = (Vec::new(), Vec::new());
+        for _ in 0..400 {
+            let mut obs: Vec<f32> = (0..40).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let (v, omega) = (rng.random_range(0.0..0.7f32), rng.random_range(-1.5..1.5f32));
+            (obs[38], obs[39]) = (2.0 * v / 0.7 - 1.0, omega / core::f32::consts::FRAC_PI_2);
+            actions.extend([v, omega]);
+            observations.extend(obs);
+        }
+        let data = Demonstrations {
+            observation: Architecture::Command.observation(),
+            maps: vec![],
+            seed: 6,
+            episode_starts: vec![0, 200],
+            observations,
+            actions,
+        };
+        let config = BcConfig { steps: 200, learning_rate: 3e-3, ..BcConfig::default() };
+        let (file, _) = clone_to_weights(&data, Architecture::Command, &[16], config, "t", "t").unwrap();
+        let policy = policy_core::Policy::from_bytes(&file).unwrap();
+        let mut ws = policy_core::mlp::DefaultWorkspace::new();
+        let mut obs = data.observations[..40].to_vec();
+        let first = policy.act(&obs, &mut ws).unwrap();
+        for previous in [(-1.0, -1.0), (1.0, 1.0), (0.3, -0.7)] {
+            (obs[38], obs[39]) = previous;
+            assert_eq!(policy.act(&obs, &mut ws).unwrap(), first, "the output moved with {previous:?}");
+        }
+        // The data the caller gave is untouched.
+        assert_ne!((data.observations[38], data.observations[39]), (0.0, 0.0));
     }
 }

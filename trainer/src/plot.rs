@@ -1,13 +1,16 @@
 //! PNG plots of training and evaluation, after Pfeiffer et al. 2018:
 //!
 //! - [`curves`]: success and crash rates against iteration, smoothed over a trailing window
-//!   (Fig. 4 smooths them over 20 iterations), from training-metrics CSV files ([`read_metrics`]);
+//!   (Fig. 4 smooths them over 20 iterations), from training-metrics CSV files ([`read_metrics`]),
+//!   and the success of the mean action on the selection set where a run scored it
+//!   ([`crate::rl::selection`]);
 //! - [`eval_bars`]: success / timeout / crash per model as stacked bars, overall and per map
 //!   (Fig. 6), from `trainer eval --json` reports ([`read_eval`]).
 //!
 //! Text is drawn with a font embedded in the binary: a CI machine may have no system fonts.
 
 use crate::eval::{EvalReport, EvalResult};
+use crate::rl::selection::Score;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -201,10 +204,38 @@ where
     navsim::files::write_atomically(out, &bytes).map_err(|e| format!("{}: {e}", out.display()).into())
 }
 
+/// One run of [`curves`]: its label, its training metrics and the scores of its mean action
+/// (empty for a run without a selection).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    /// Legend label.
+    pub label: String,
+    /// `metrics.csv`.
+    pub metrics: Vec<MetricsRow>,
+    /// `selection.csv`.
+    pub mean_action: Vec<Score>,
+}
+
+impl Curve {
+    /// A run without mean-action scores.
+    pub fn training(label: String, metrics: Vec<MetricsRow>) -> Self {
+        Curve { label, metrics, mean_action: Vec::new() }
+    }
+}
+
+/// Reads a run's `selection.csv` ([`crate::rl::run::SELECTION`]).
+pub fn read_selection(path: &Path) -> Result<Vec<Score>, Box<dyn Error>> {
+    let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let rows = reader.deserialize().collect::<Result<Vec<Score>, _>>();
+    Ok(rows.map_err(|e| format!("{}: {e}", path.display()))?)
+}
+
 /// Training curves (Fig. 4): per run, the rolling means over `window` iterations of the
-/// success rate (solid) and the crash rate (dashed) against iteration, one colour per run.
-pub fn curves(runs: &[(String, Vec<MetricsRow>)], window: usize, out: &Path) -> Result<(), Box<dyn Error>> {
-    let iterations = runs.iter().flat_map(|(_, rows)| rows.iter().map(|r| r.iteration));
+/// success rate (solid) and the crash rate (dashed) of the sampled actions against iteration,
+/// one colour per run, and the mean action's success on the selection set (dotted, with a
+/// mark at every score) where the run has one.
+pub fn curves(runs: &[Curve], window: usize, out: &Path) -> Result<(), Box<dyn Error>> {
+    let iterations = runs.iter().flat_map(|run| run.metrics.iter().map(|r| r.iteration));
     let first = iterations.clone().min().unwrap_or(0) as f64;
     let last = (iterations.max().unwrap_or(0) as f64).max(first + 1.0);
     render(out, |root| {
@@ -222,7 +253,7 @@ pub fn curves(runs: &[(String, Vec<MetricsRow>)], window: usize, out: &Path) -> 
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .draw()?;
-        for (i, (label, rows)) in runs.iter().enumerate() {
+        for (i, Curve { label, metrics: rows, mean_action }) in runs.iter().enumerate() {
             let colour = RUNS[i % RUNS.len()];
             let x: Vec<f64> = rows.iter().map(|r| r.iteration as f64).collect();
             let smooth = |rate: fn(&MetricsRow) -> f64| {
@@ -243,6 +274,15 @@ pub fn curves(runs: &[(String, Vec<MetricsRow>)], window: usize, out: &Path) -> 
                         + PathElement::new([(0, 0), (9, 0)], style)
                         + PathElement::new([(15, 0), (24, 0)], style)
                 });
+            if !mean_action.is_empty() {
+                let points: Vec<(f64, f64)> =
+                    mean_action.iter().map(|s| (s.iteration as f64, s.success)).collect();
+                chart
+                    .draw_series(DashedLineSeries::new(points.clone(), 2, 4, style))?
+                    .label(format!("{label} mean action success (selection set)"))
+                    .legend(move |(x, y)| EmptyElement::at((x, y)) + Circle::new((12, 0), 3, style.filled()));
+                chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, style.filled())))?;
+            }
         }
         chart
             .configure_series_labels()
@@ -437,7 +477,20 @@ mod tests {
             parse_metrics(&metrics(&rows.collect::<Vec<_>>()), Path::new("m.csv")).unwrap()
         };
         let out = scratch("curves.png");
-        curves(&[("il+rl".into(), run(0.2)), ("rl".into(), run(0.0))], DEFAULT_WINDOW, &out).unwrap();
+        let scores = (0..6)
+            .map(|k| Score {
+                iteration: 10 * k,
+                episodes: 120,
+                success: 0.1 * k as f64,
+                timeout: 0.0,
+                crash: 0.0,
+            })
+            .collect();
+        let runs = [
+            Curve { label: "il+rl".into(), metrics: run(0.2), mean_action: scores },
+            Curve::training("rl".into(), run(0.0)),
+        ];
+        curves(&runs, DEFAULT_WINDOW, &out).unwrap();
         assert_eq!(decode(&out), (SIZE, true));
         std::fs::remove_file(&out).unwrap();
     }

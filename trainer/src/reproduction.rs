@@ -6,7 +6,7 @@
 //! sample-efficiency claim, Sec. V-B and Fig. 4).
 
 use crate::eval::{Driver, EvalResult, evaluate_map, summarise};
-use crate::plot::{DEFAULT_WINDOW, MetricsRow, curves, read_metrics, rolling_mean};
+use crate::plot::{Curve, DEFAULT_WINDOW, MetricsRow, curves, read_metrics, rolling_mean};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
 use crate::zoo;
@@ -93,6 +93,7 @@ pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalRes
             world,
             pairs,
             EpisodeConfig::evaluation(),
+            None,
         ));
     }
     Ok(summarise(&evaluated))
@@ -182,8 +183,8 @@ pub fn collect(runs: &Path, out: &Path) -> Result<Reproduction, Box<dyn Error>> 
     )?;
     navsim::files::write_atomically(&out.join("reproduction-table.md"), table(&report).as_bytes())?;
     if !curves_of.is_empty() {
-        let runs: Vec<(String, Vec<MetricsRow>)> =
-            curves_of.into_iter().map(|(_, name, rows)| (name, rows)).collect();
+        let runs: Vec<Curve> =
+            curves_of.into_iter().map(|(_, name, rows)| Curve::training(name, rows)).collect();
         curves(&runs, DEFAULT_WINDOW, &out.join("reproduction-curves.png"))?;
     }
     Ok(report)

@@ -202,7 +202,7 @@ pub fn study(driver: Driver<'_>, maps: Vec<(String, World, Vec<Pair>)>, config: 
         *out.episodes.entry(family.clone()).or_default() += pairs.len();
         let counts = out.failures.entry(family).or_default();
         for pair in pairs {
-            let (run, _) = driver.run(&mut env, pair);
+            let (run, _) = driver.run(&mut env, pair, None);
             let Some(failure) = classify(&worlds[0], &run) else { continue };
             *counts.entry(failure).or_default() += 1;
             out.examples

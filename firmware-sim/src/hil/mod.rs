@@ -195,7 +195,7 @@ fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
             reverse_limited: layered.reverse_limited,
         }
     };
-    navsim::rollout::run_policy(policy, &mut env, pair, Some(&mut send)).outcome
+    navsim::rollout::run_policy(policy, &mut env, pair, Some(&mut send), None).outcome
 }
 
 /// One finished episode, for a progress display: its number, how many there are, the map,

@@ -1,8 +1,9 @@
 //! `firmware-sim run`: SIL episodes on the evaluation pairs of a set of maps, summarised.
 
-use super::run::{SilConfig, SilEpisode, run_episode};
+use super::run::{SilConfig, SilEpisode, run_recorded_episode};
 use navsim::maps::resolve_map;
 use navsim::pairs;
+use navsim::rollout::Recording;
 use navsim::sim::env::Outcome;
 use navsim::sim::world::World;
 use navsim::stats::percentile;
@@ -85,12 +86,13 @@ fn summarise(episodes: &[SilEpisode]) -> MapResult {
     shares(&episodes.iter().map(|e| e.outcome).collect::<Vec<_>>())
 }
 
-/// Runs `episodes` pairs per map.
+/// Runs `episodes` pairs per map, every episode into `recording` when given.
 pub fn run(
     policy: &Policy<'_>,
     maps: &[String],
     episodes: usize,
     config: SilConfig,
+    mut recording: Option<&mut Recording>,
 ) -> Result<SilReport, Box<dyn std::error::Error>> {
     let mut report = SilReport::default();
     let mut all = Vec::new();
@@ -103,12 +105,8 @@ pub fn run(
             .take(episodes)
             .enumerate()
             .map(|(k, &pair)| {
-                run_episode(
-                    policy,
-                    &world,
-                    pair,
-                    SilConfig { seed: config.seed.wrapping_add(k as u64), ..config },
-                )
+                let config = SilConfig { seed: config.seed.wrapping_add(k as u64), ..config };
+                run_recorded_episode(policy, &world, pair, config, recording.as_deref_mut())
             })
             .collect::<Result<_, _>>()?;
         report.maps.insert(name.clone(), summarise(&results));

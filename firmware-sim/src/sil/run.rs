@@ -10,6 +10,7 @@ use controller::layers::LayerConfig;
 use controller::{Controller, PERIOD_MS, State, laser_start};
 use kobuki_protocol::{Event, PacketFinder, Resync, SubPayloads};
 use navsim::pairs::Pair;
+use navsim::rollout::{Recording, Sent};
 use navsim::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE, Outcome};
 use navsim::sim::world::World;
 use policy_core::Policy;
@@ -134,6 +135,21 @@ pub fn run_episode(
     pair: Pair,
     config: SilConfig,
 ) -> io::Result<SilEpisode> {
+    run_recorded_episode(policy, world, pair, config, None)
+}
+
+/// [`run_episode`], every control cycle into `recording` when given: the scan the controller
+/// decoded, the base's true pose, the policy's command and what the controller sent.
+pub fn run_recorded_episode(
+    policy: &Policy<'_>,
+    world: &World,
+    pair: Pair,
+    config: SilConfig,
+    mut recording: Option<&mut Recording>,
+) -> io::Result<SilEpisode> {
+    if let Some(recording) = recording.as_deref_mut() {
+        recording.begin(world, pair);
+    }
     let caster = world.caster();
     let mut controller: Controller<'_> = Controller::new(policy.clone());
     controller.set_layers(config.layers).map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
@@ -200,6 +216,18 @@ pub fn run_episode(
         if let Some(cycle) = controller.tick(now) {
             episode.cycle_times_us.push(started.elapsed().as_secs_f64() * 1e6);
             episode.path.push([base.pose[0], base.pose[1]]);
+            if let Some(recording) = recording.as_deref_mut() {
+                let sent = Sent {
+                    v: cycle.sent.v,
+                    omega: cycle.sent.omega,
+                    limited: cycle.safety.is_some_and(|s| s.intervened),
+                    escaped: cycle.escaping,
+                    detoured: cycle.detouring,
+                    reverse_limited: cycle.reverse_limited,
+                };
+                let policy = cycle.action.map(|a| (a.v, a.omega));
+                recording.period(controller.scan(), base.pose, pair.target, policy, sent, cycle.state.name());
+            }
             // Safety: once a stop holds for a whole cycle, the base must not have moved
             // beyond what commands already in flight allow (one period).
             if cycle.state == State::SafetyStop {
@@ -228,6 +256,9 @@ pub fn run_episode(
             break;
         }
         now += TICK_MS;
+    }
+    if let Some(recording) = recording {
+        recording.end(controller.scan(), base.pose, pair.target, episode.outcome);
     }
     let counters = controller.counters();
     episode.cycles = counters.cycles;

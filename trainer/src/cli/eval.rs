@@ -12,6 +12,7 @@ use navsim::maps::episodes::to_json_lines;
 use navsim::maps::generate::family_of;
 use navsim::maps::resolve_world;
 use navsim::pairs::{self, EVALUATION_PAIRS};
+use navsim::rollout::Recording;
 use navsim::sim::LaserSpec;
 use navsim::sim::env::EpisodeConfig;
 use navsim::sim::robot::Integrator;
@@ -137,6 +138,11 @@ pub struct EvalArgs {
     /// Write every trajectory (JSON lines, for `trainer maps render --episodes`).
     #[arg(long)]
     pub trajectories: Option<PathBuf>,
+    /// Record every episode of a policy as MCAP (map, scan, pose, target, the command before
+    /// and after the layers, the controller's state; JSON in Foxglove's schemas), one after
+    /// the other on a simulated clock. About 10 KB per period: a few episodes, not 600.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
     /// Print JSON: {"overall": R, "maps": {"NAME": R}}.
     #[arg(long)]
     pub json: bool,
@@ -234,14 +240,23 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
         let pairs = map_pairs(name, &world, args.pairs.as_deref()).map_err(|e| format!("{name}: {e}"))?;
         worlds.push((name, world, pairs));
     }
+    if args.record.is_some() && args.driver.planner.is_some() {
+        return Err("--record records a policy's episodes; the baseline planner's are not recorded".into());
+    }
+    let mut recording =
+        args.record.as_deref().map(|path| Recording::create(path, &config.laser)).transpose()?;
     let evaluated = args.driver.with_driver(&config.laser, |driver| {
         worlds
             .into_iter()
             .map(|(name, world, pairs)| {
-                (name, evaluate_map(driver, world, &pairs[..args.episodes.min(pairs.len())], config))
+                let pairs = &pairs[..args.episodes.min(pairs.len())];
+                (name, evaluate_map(driver, world, pairs, config, recording.as_mut()))
             })
             .collect::<Vec<_>>()
     })?;
+    if let Some(recording) = recording {
+        recording.finish()?;
+    }
     let mut report = EvalReport::default();
     let mut all: Vec<Evaluated> = Vec::new();
     let mut families: BTreeMap<&str, (usize, Vec<Evaluated>)> = BTreeMap::new();

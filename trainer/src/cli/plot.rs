@@ -57,7 +57,16 @@ pub fn run(command: &PlotCommand) -> Result<(), Box<dyn std::error::Error>> {
                 } else {
                     run
                 };
-                runs.push((label(named, Path::file_name), plot::read_metrics(&run.join("metrics.csv"))?));
+                let selection = run.join(crate::rl::run::SELECTION);
+                runs.push(plot::Curve {
+                    label: label(named, Path::file_name),
+                    metrics: plot::read_metrics(&run.join(crate::rl::run::METRICS))?,
+                    mean_action: if selection.exists() {
+                        plot::read_selection(&selection)?
+                    } else {
+                        Vec::new()
+                    },
+                });
             }
             plot::curves(&runs, args.window, &out)?;
             out

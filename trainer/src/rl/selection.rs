@@ -93,7 +93,7 @@ impl SelectionSet {
             .map(|&(world, pair)| {
                 let mut env = Env::new(self.worlds.clone(), EpisodeConfig::evaluation(), 0);
                 env.reset_to(world, pair.start, pair.target);
-                run_policy(&policy, &mut env, pair, None).outcome
+                run_policy(&policy, &mut env, pair, None, None).outcome
             })
             .collect();
         let share =

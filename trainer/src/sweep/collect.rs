@@ -5,7 +5,7 @@
 use super::status::{Status, status};
 use super::{SweepError, Task};
 use crate::eval::{EvalReport, EvalResult};
-use crate::plot::{DEFAULT_WINDOW, MetricsRow, curves, eval_bars, read_metrics};
+use crate::plot::{Curve, DEFAULT_WINDOW, curves, eval_bars, read_metrics};
 use crate::reproduction::{TEST_MAPS, evaluate};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -114,7 +114,7 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
     let mut groups: BTreeMap<(usize, String), Vec<(Task, EvalResult)>> = BTreeMap::new();
     let mut first_index: BTreeMap<String, usize> = BTreeMap::new();
     let mut skipped = Vec::new();
-    let mut runs: Vec<(String, Vec<MetricsRow>)> = Vec::new();
+    let mut runs: Vec<Curve> = Vec::new();
     for row in status(dir)? {
         if row.status != Status::Done {
             skipped.push(Skipped { index: row.task.index, status: row.status.to_string() });
@@ -137,7 +137,7 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
         };
         let metrics = task_dir.join("rl").join(crate::rl::run::METRICS);
         if let Ok(rows) = read_metrics(&metrics) {
-            runs.push((format!("{} s{}", row.task.group(), row.task.seed), rows));
+            runs.push(Curve::training(format!("{} s{}", row.task.group(), row.task.seed), rows));
         }
         let group = row.task.group();
         let order = *first_index.entry(group.clone()).or_insert(row.task.index);

@@ -119,9 +119,11 @@ impl std::error::Error for DriveError {
 
 /// What a control cycle shows the user.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Status {
+pub struct Status<'a> {
     /// Seconds since the start.
     pub elapsed_s: f64,
+    /// The scan the cycle read.
+    pub scan: &'a [f32],
     /// The cycle.
     pub cycle: Cycle,
     /// The odometry pose.
@@ -170,7 +172,7 @@ pub fn drive(
     policy: Policy<'_>,
     options: DriveOptions,
     stop: &AtomicBool,
-    status: impl FnMut(&Status),
+    status: impl FnMut(&Status<'_>),
 ) -> Result<DriveSummary, DriveError> {
     let result = run(kobuki, laser, policy, options, stop, status);
     let stopped = stop_devices(kobuki, laser);
@@ -184,7 +186,7 @@ fn run(
     policy: Policy<'_>,
     options: DriveOptions,
     stop: &AtomicBool,
-    mut status: impl FnMut(&Status),
+    mut status: impl FnMut(&Status<'_>),
 ) -> Result<DriveSummary, DriveError> {
     let mut controller: Controller<'_> = Controller::new(policy);
     controller.set_layers(options.layers).map_err(DriveError::Layers)?;
@@ -237,7 +239,8 @@ fn run(
 
         let end = if let Some(cycle) = controller.tick(now_ms) {
             let pose = controller.pose();
-            status(&Status { elapsed_s: elapsed.as_secs_f64(), cycle, pose, counters: after });
+            let scan = controller.scan();
+            status(&Status { elapsed_s: elapsed.as_secs_f64(), scan, cycle, pose, counters: after });
             (cycle.state == State::GoalReached).then_some(DriveEnd::GoalReached)
         } else {
             None

@@ -210,6 +210,10 @@ enum Command {
         /// Drive without the rear limit (on by default, as in the firmware).
         #[arg(long)]
         no_rear_limit: bool,
+        /// Record the drive as MCAP (every control cycle: the scan, the odometry pose, the
+        /// goal, the command before and after the layers, the state; in the odom frame).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
         /// Print a JSON summary at the end.
         #[arg(long)]
         json: bool,
@@ -613,10 +617,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             no_escape,
             no_detour,
             no_rear_limit,
+            record,
             json,
         } => {
             let file = WeightsFile::read(&policy)?;
             let policy = file.policy()?;
+            let laser_spec = navsim::sim::LaserSpec::UTM30LX;
+            let mut recording =
+                record.as_deref().map(|path| Recording::on_robot(path, &laser_spec)).transpose()?;
             let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
                 .map_err(|e| format!("--time-limit {time_limit}: {e}"))?;
             let options = drive::DriveOptions {
@@ -629,11 +637,22 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             install_stop_handler()?;
             // SAFETY: isatty only inspects the descriptor.
             let terminal = unsafe { libc::isatty(2) } == 1;
+            let goal = [f64::from(goal[0]), f64::from(goal[1])];
             let summary = drive::drive(&mut kobuki, &mut laser, policy, options, &STOP_REQUESTED, |s| {
-                print_status(s, terminal)
+                print_status(s, terminal);
+                if let Some(recording) = recording.as_mut() {
+                    let pose = [f64::from(s.pose.x), f64::from(s.pose.y), f64::from(s.pose.heading)];
+                    let policy = s.cycle.action.map(|a| (a.v, a.omega));
+                    let time_ns = (s.elapsed_s * 1e9) as u64;
+                    let sent = firmware_sim::sil::run::sent_of(&s.cycle);
+                    recording.period_at(time_ns, s.scan, pose, goal, policy, sent, s.cycle.state.name());
+                }
             });
             if terminal {
                 eprintln!();
+            }
+            if let Some(recording) = recording {
+                recording.finish()?;
             }
             let summary = summary?;
             let c = summary.counters;

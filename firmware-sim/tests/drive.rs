@@ -62,8 +62,10 @@ fn assert_left_safe(log: &RobotLog) {
 fn drives_the_virtual_turtlebot_to_a_goal_in_the_start_frame_and_stops() {
     let (world, pair) = short_pair();
     let robot = VirtualRobot::start(world, pair.start, Devices::default()).unwrap();
-    let output =
-        drive(&robot, &goal_in_start_frame(&pair), &["--time-limit", "60"]).wait_with_output().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("drive.mcap");
+    let args = ["--time-limit", "60", "--record", record.to_str().unwrap()];
+    let output = drive(&robot, &goal_in_start_frame(&pair), &args).wait_with_output().unwrap();
     let log = robot.stop().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
@@ -80,6 +82,21 @@ fn drives_the_virtual_turtlebot_to_a_goal_in_the_start_frame_and_stops() {
     assert!(s["scans"].as_u64().unwrap() > 5 && s["feedback_packets"].as_u64().unwrap() > 50, "{s}");
     assert_eq!((s["rejected_scans"].as_u64(), s["dropped_base_bytes"].as_u64()), (Some(0), Some(0)), "{s}");
     assert!(stderr.contains("to goal"), "a status line: {stderr}");
+    // The recording: one scan, pose (odometry frame) and sent command per control cycle.
+    let bytes = std::fs::read(&record).unwrap();
+    let mut counts = std::collections::BTreeMap::<String, u64>::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == "/pose" {
+            let pose: Value = serde_json::from_slice(&message.data).unwrap();
+            assert_eq!(pose["frame_id"], "odom");
+        }
+        *counts.entry(message.channel.topic.clone()).or_default() += 1;
+    }
+    let cycles = s["cycles"].as_u64().unwrap();
+    for topic in ["/scan", "/pose", "/command/sent", "/controller"] {
+        assert_eq!(counts.get(topic), Some(&cycles), "{topic}: {counts:?}, {cycles} cycles");
+    }
 }
 
 #[test]

@@ -146,15 +146,42 @@ const PERIOD_NS: u64 = policy_core::robot::PERIOD_MS * 1_000_000;
 const EPISODE_GAP_NS: u64 = 1_000_000_000;
 
 impl Recording {
-    /// A recording into `path`, in the map frame, of scans of `laser`.
+    /// A recording into `path` of a simulated run (poses in the map frame) with scans of
+    /// `laser`.
     pub fn create(path: &std::path::Path, laser: &LaserSpec) -> Result<Self, RecordError> {
+        Self::in_frame(path, laser, "map")
+    }
+
+    /// A recording into `path` of a run on a robot (poses in the odometry frame, times given
+    /// by [`Recording::period_at`]) with scans of `laser`.
+    pub fn on_robot(path: &std::path::Path, laser: &LaserSpec) -> Result<Self, RecordError> {
+        Self::in_frame(path, laser, "odom")
+    }
+
+    fn in_frame(path: &std::path::Path, laser: &LaserSpec, frame: &'static str) -> Result<Self, RecordError> {
         let geometry = LaserGeometry {
             angle_min: laser.angle_min,
             angle_increment: laser.angle_increment,
             forward_offset: laser.forward_offset,
         };
-        let recorder = Recorder::create(path, "map", geometry)?;
+        let recorder = Recorder::create(path, frame, geometry)?;
         Ok(Recording { recorder: Some(recorder), clock_ns: 0, episodes: 0, error: None })
+    }
+
+    /// [`Recording::period`] at `time_ns` on the run's own clock (a robot's).
+    #[allow(clippy::too_many_arguments)]
+    pub fn period_at(
+        &mut self,
+        time_ns: u64,
+        scan: &[f32],
+        pose: Pose,
+        target: [f64; 2],
+        policy: Option<(f32, f32)>,
+        sent: Sent,
+        state: &str,
+    ) {
+        self.clock_ns = time_ns;
+        self.period(scan, pose, target, policy, sent, state);
     }
 
     fn keep(&mut self, result: Result<(), RecordError>) {

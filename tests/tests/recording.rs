@@ -86,3 +86,35 @@ fn foxglove_s_python_reader_finds_the_simulator_s_poses_times_and_scans() {
     println!("{stdout}{}", String::from_utf8_lossy(&output.stderr));
     assert!(output.status.success() && stdout.ends_with("OK\n"), "{stdout}");
 }
+
+#[test]
+fn a_sil_run_records_every_control_cycle_of_the_firmware_s_controller() {
+    use firmware_sim::sil::report;
+    use firmware_sim::sil::run::SilConfig;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sil.mcap");
+    let bytes = std::fs::read(POLICY).unwrap();
+    let policy = Policy::from_bytes(&bytes).unwrap();
+    let mut recording = Recording::create(&path, &LaserSpec::UTM30LX).unwrap();
+    let maps = ["clutter".to_string()];
+    let r = report::run(&policy, &maps, 1, SilConfig::default(), Some(&mut recording)).unwrap();
+    recording.finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut states = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == "/controller" {
+            let status: Value = serde_json::from_slice(&message.data).unwrap();
+            states.push(status["state"].as_str().unwrap().to_string());
+        }
+        *counts.entry(message.channel.topic.clone()).or_default() += 1;
+    }
+    // Every cycle and the end of the episode.
+    let cycles = r.timing.cycles as u64;
+    assert_eq!(counts["/scan"], cycles + 1, "{counts:?}");
+    assert_eq!(counts["/episode"], 1);
+    let end = if r.overall.success == 1.0 { "success" } else { "not success" };
+    assert_eq!(states.last().map(String::as_str), Some(end), "{states:?}");
+    assert!(states[..states.len() - 1].iter().all(|s| s == "driving" || s == "safety_stop"), "{states:?}");
+}

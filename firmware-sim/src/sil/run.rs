@@ -7,7 +7,7 @@ use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
 use controller::layers::LayerConfig;
-use controller::{Controller, PERIOD_MS, State, laser_start};
+use controller::{Controller, Cycle, PERIOD_MS, State, laser_start};
 use kobuki_protocol::{Event, PacketFinder, Resync, SubPayloads};
 use navsim::pairs::Pair;
 use navsim::rollout::{Recording, Sent};
@@ -99,6 +99,18 @@ pub(crate) fn base_commands(finder: &mut PacketFinder, bytes: &[u8], mut on_comm
             }
         }
     });
+}
+
+/// What a control cycle sent, and which layer acted, as a recording takes it.
+pub fn sent_of(cycle: &Cycle) -> Sent {
+    Sent {
+        v: cycle.sent.v,
+        omega: cycle.sent.omega,
+        limited: cycle.safety.is_some_and(|s| s.intervened),
+        escaped: cycle.escaping,
+        detoured: cycle.detouring,
+        reverse_limited: cycle.reverse_limited,
+    }
 }
 
 /// The pair's target in the odometry frame, whose origin is the start pose: the goal a
@@ -217,16 +229,9 @@ pub fn run_recorded_episode(
             episode.cycle_times_us.push(started.elapsed().as_secs_f64() * 1e6);
             episode.path.push([base.pose[0], base.pose[1]]);
             if let Some(recording) = recording.as_deref_mut() {
-                let sent = Sent {
-                    v: cycle.sent.v,
-                    omega: cycle.sent.omega,
-                    limited: cycle.safety.is_some_and(|s| s.intervened),
-                    escaped: cycle.escaping,
-                    detoured: cycle.detouring,
-                    reverse_limited: cycle.reverse_limited,
-                };
                 let policy = cycle.action.map(|a| (a.v, a.omega));
-                recording.period(controller.scan(), base.pose, pair.target, policy, sent, cycle.state.name());
+                let (scan, sent, state) = (controller.scan(), sent_of(&cycle), cycle.state.name());
+                recording.period(scan, base.pose, pair.target, policy, sent, state);
             }
             // Safety: once a stop holds for a whole cycle, the base must not have moved
             // beyond what commands already in flight allow (one period).

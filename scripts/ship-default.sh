@@ -4,7 +4,9 @@
 # simulator observations), evaluates both on the test maps (maze, clutter; 100 fixed pairs
 # each), and writes the evaluation JSON, the plots (training curves, evaluation bars,
 # trajectories) and the run's metrics to results/NAME/.
-# weights/MANIFEST.md is then written by hand from what this prints.
+# weights/MANIFEST.md is then written by hand from what this prints. A run that scored its
+# mean action (rl/selection.csv) ships its best checkpoint by that score (rl/best.bin), any
+# other its last (rl/checkpoint.bin).
 #
 # usage: scripts/ship-default.sh RUN_DIR NAME      e.g. scripts/ship-default.sh runs/c1000+CPO/rl c1000+CPO
 set -euo pipefail
@@ -21,14 +23,21 @@ if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
     exit 1
 fi
 commit=$(git rev-parse HEAD)
+checkpoint="$run/checkpoint.bin"
+if [ -f "$run/best.bin" ]; then
+    checkpoint="$run/best.bin"
+fi
 for numeric in f32 int8; do
-    trainer export --checkpoint "$run/checkpoint.bin" --numeric $numeric --name "$name" --git-commit "$commit" \
+    trainer export --checkpoint "$checkpoint" --numeric $numeric --name "$name" --git-commit "$commit" \
         --out weights/default-$numeric.postcard
     trainer eval --policy weights/default-$numeric.postcard --maps maze,clutter --episodes 100 \
         --json > "$out/eval-$numeric.json"
     echo "$numeric: $(cat "$out/eval-$numeric.json")"
 done
 cp "$run/metrics.csv" "$run/config.json" "$out/"
+if [ -f "$run/selection.csv" ]; then
+    cp "$run/selection.csv" "$out/"
+fi
 trainer plot curves "$run" --out "$out/curves.png"
 trainer plot eval "$out/eval-f32.json" "$out/eval-int8.json" --out "$out/eval.png"
 # The paper's Fig. 5: trajectories on a test map (the first 30 pairs of each, int8).

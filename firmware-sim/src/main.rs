@@ -25,9 +25,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a policy on JSON lines from stdin: {"scan": [1080 ranges, m], "target": [x, y]} in,
-    /// {"v": m/s, "w": rad/s, "obs": [38 values]} out (the deterministic action). A bad line
-    /// gets {"line": N, "error": "..."} and the run goes on; null stands for NaN and the
+    /// Run a policy on JSON lines from stdin: {"scan": [1080 ranges, m], "target": [x, y]} in
+    /// (with "previous": [v, w], the command sent last, for a policy that reads it),
+    /// {"v": m/s, "w": rad/s, "obs": [38 or 40 values]} out (the deterministic action). A bad
+    /// line gets {"line": N, "error": "..."} and the run goes on; null stands for NaN and the
     /// strings "inf", "-inf", "nan" for themselves.
     Infer {
         /// The policy: a weights file (policy-core postcard format).

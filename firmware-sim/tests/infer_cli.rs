@@ -129,3 +129,25 @@ fn the_policy_file_is_named_policy_in_every_command() {
         }
     }
 }
+
+#[test]
+fn a_policy_that_reads_its_previous_command_needs_it_in_the_line() {
+    let file = weights("example-random-command-f32.postcard");
+    let scan = uniform_scan("3.0");
+    let without = request(&scan, "[3.0, 4.0]");
+    let with = format!("{{\"scan\": [{scan}], \"target\": [3.0, 4.0], \"previous\": [0.525, -0.785398]}}\n");
+    let bad = format!("{{\"scan\": [{scan}], \"target\": [3.0, 4.0], \"previous\": [0.5]}}\n");
+    let out = infer(&file, &(without.clone() + &with + &bad));
+    let answers = lines(&out);
+    assert_eq!(answers.len(), 3);
+    assert_eq!(answers[0]["line"], 1);
+    assert!(answers[0]["error"].as_str().unwrap().contains("previous"), "{}", answers[0]);
+    let obs: Vec<f64> = answers[1]["obs"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    // By hand: v 0.525 over [0, 0.7] is 0.5; omega -pi/4 over [-pi/2, pi/2] is -0.5.
+    assert_eq!(obs.len(), 40);
+    assert!((obs[38] - 0.5).abs() < 1e-6 && (obs[39] + 0.5).abs() < 1e-5, "{:?}", &obs[36..]);
+    assert!(answers[2]["error"].as_str().unwrap().contains("expected 2"), "{}", answers[2]);
+    // The paper's network ignores the key, and needs no such key.
+    let out = infer(&weights("example-random-f32.postcard"), &(with + &without));
+    assert!(lines(&out).iter().all(|a| a["obs"].as_array().is_some_and(|o| o.len() == 38)));
+}

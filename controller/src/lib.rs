@@ -273,6 +273,28 @@ impl<'p, const WIDTH: usize> Controller<'p, WIDTH> {
         }
     }
 
+    /// A whole scan already decoded elsewhere (a ROS `LaserScan` mapped onto the UTM-30LX's
+    /// beams, say), received at `now_ms`: it replaces the last one and refreshes the
+    /// supervisor's scan clock, as a scan decoded from the laser's bytes does.
+    pub fn on_scan(&mut self, beams: &[f32; BEAMS], now_ms: u64) {
+        self.scan.copy_from_slice(beams);
+        self.counters.scans = self.counters.scans.saturating_add(1);
+        self.supervisor.on_scan(now_ms);
+    }
+
+    /// An odometry pose from elsewhere (a ROS `Odometry`), received at `now_ms`: it replaces
+    /// the pose and refreshes the supervisor's feedback clock, as a feedback packet does, with
+    /// no hazard sensor. A pose that is not finite is refused (`false`) and changes nothing.
+    pub fn on_odometry(&mut self, pose: Pose2D, now_ms: u64) -> bool {
+        if !(pose.x.is_finite() && pose.y.is_finite() && pose.heading.is_finite()) {
+            return false;
+        }
+        self.odometry.set_pose(pose);
+        self.counters.feedback_packets = self.counters.feedback_packets.saturating_add(1);
+        self.supervisor.on_feedback(now_ms, Hazards::default());
+        true
+    }
+
     /// The command to send now: the last cycle's, unless a stop holds.
     fn safe_command(&self, now_ms: u64) -> BaseControl {
         if self.state == State::Driving && !self.supervisor.check(now_ms).any() {

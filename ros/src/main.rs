@@ -1,0 +1,188 @@
+//! `rinav-ros`: the firmware's controller as a ROS 1 node, and a virtual robot for it.
+
+use clap::{Parser, Subcommand};
+use controller::layers::LayerConfig;
+use rinav_ros::node::{self, NodeConfig};
+use rinav_ros::virtual_robot;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The policy's controller on ROS 1 topics, without a ROS installation.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The node: LaserScan and Odometry in, goals from RViz's "2D Nav Goal", Twist on
+    /// /cmd_vel every 200 ms (a zero command whenever not driving, and on shutdown), the
+    /// controller's state as JSON on the status topic. Ctrl-C stops it.
+    Node {
+        /// The policy: a weights file.
+        #[arg(long, default_value = "weights/default-int8.postcard")]
+        policy: PathBuf,
+        /// The ROS master [default: $ROS_MASTER_URI, else http://localhost:11311].
+        #[arg(long)]
+        master: Option<String>,
+        /// The node's name.
+        #[arg(long, default_value = "rinav")]
+        name: String,
+        /// sensor_msgs/LaserScan in (any beam count and angle range covering the frontal
+        /// 180 deg).
+        #[arg(long, default_value = "/scan")]
+        scan_topic: String,
+        /// nav_msgs/Odometry in.
+        #[arg(long, default_value = "/odom")]
+        odom_topic: String,
+        /// geometry_msgs/PoseStamped goals in, in the odometry frame or the robot's.
+        #[arg(long, default_value = "/move_base_simple/goal")]
+        goal_topic: String,
+        /// geometry_msgs/Twist out.
+        #[arg(long, default_value = "/cmd_vel")]
+        cmd_vel_topic: String,
+        /// std_msgs/String (JSON: state, distance to goal, layer actions, stops, counters) out.
+        #[arg(long, default_value = "/rinav/status")]
+        status_topic: String,
+        /// The odometry frame goals are given in.
+        #[arg(long, default_value = "odom")]
+        frame: String,
+        /// Run the controller without its laser safety field (on by default, as in the
+        /// firmware).
+        #[arg(long)]
+        no_safety_field: bool,
+        /// Without its deadlock escape.
+        #[arg(long)]
+        no_escape: bool,
+        /// Without its detour.
+        #[arg(long)]
+        no_detour: bool,
+        /// Without its rear limit.
+        #[arg(long)]
+        no_rear_limit: bool,
+        /// Record the run as MCAP (docs/recording.md), in the odometry frame.
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+    },
+    /// A simulated Kobuki with a UTM-30LX in a map, in real time: /scan and /odom out,
+    /// /cmd_vel in, the truth on /virtual_robot/state. Ctrl-C stops it.
+    VirtualRobot {
+        /// The map: a built-in name or a map_server YAML file.
+        #[arg(long, default_value = "tm1")]
+        map: String,
+        /// The start pose in the map frame: x, y (m), heading (rad) [default: the start of
+        /// the map's first evaluation pair].
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, num_args = 3)]
+        start: Option<Vec<f64>>,
+        /// The ROS master [default: $ROS_MASTER_URI, else http://localhost:11311].
+        #[arg(long)]
+        master: Option<String>,
+    },
+}
+
+fn master(given: Option<String>) -> String {
+    given
+        .or_else(|| std::env::var("ROS_MASTER_URI").ok())
+        .unwrap_or_else(|| "http://localhost:11311".to_string())
+}
+
+async fn ctrl_c() {
+    if tokio::signal::ctrl_c().await.is_err() {
+        // No signal handler: run until killed.
+        std::future::pending::<()>().await;
+    }
+}
+
+async fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Node {
+            policy,
+            master: uri,
+            name,
+            scan_topic,
+            odom_topic,
+            goal_topic,
+            cmd_vel_topic,
+            status_topic,
+            frame,
+            no_safety_field,
+            no_escape,
+            no_detour,
+            no_rear_limit,
+            record,
+        } => {
+            let bytes = std::fs::read(&policy).map_err(|e| format!("{}: {e}", policy.display()))?;
+            // The policy borrows its weights for the whole life of the node.
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            let policy = policy_core::Policy::from_bytes(bytes).map_err(|e| format!("{}: {e}", policy.display()))?;
+            let mut layers = LayerConfig::KOBUKI;
+            if no_safety_field {
+                layers.safety_field = None;
+            }
+            if no_escape {
+                layers.escape = None;
+            }
+            if no_detour {
+                layers.detour = None;
+            }
+            if no_rear_limit {
+                layers.rear_limit = false;
+            }
+            let config = NodeConfig {
+                master_uri: master(uri),
+                name,
+                scan_topic,
+                odom_topic,
+                goal_topic,
+                cmd_vel_topic,
+                status_topic,
+                frame,
+                layers,
+                record,
+            };
+            let refused = node::run(policy, config, ctrl_c()).await?;
+            eprintln!(
+                "rinav-ros: stopped; refused {} scans, {} odometry messages, {} goals",
+                refused.scans, refused.odometry, refused.goals
+            );
+        }
+        Command::VirtualRobot { map, start, master: uri } => {
+            let world = navsim::maps::resolve_world(&map)?;
+            let start = match start.as_deref() {
+                Some(&[x, y, heading]) => [x, y, heading],
+                Some(other) => return Err(format!("--start takes x,y,heading, got {other:?}").into()),
+                None => navsim::pairs::evaluation_set(&map, &world)?
+                    .first()
+                    .map(|p| p.start)
+                    .ok_or_else(|| format!("{map} has no evaluation pairs: give --start"))?,
+            };
+            eprintln!("virtual robot: {map} from ({:.2}, {:.2}, {:.2})", start[0], start[1], start[2]);
+            let end = virtual_robot::run(world, start, &master(uri), ctrl_c()).await?;
+            println!(
+                "{}",
+                serde_json::json!({"pose": end.pose, "crashed": end.crashed})
+            );
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let runtime = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
+        Ok(runtime) => runtime,
+        Err(e) => {
+            eprintln!("error: no async runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match runtime.block_on(run(cli)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI stage: `rinav-ros node` against a real ROS 1 master (Debian's python3-ros* packages):
-# roscore, `rinav-ros virtual-robot` on tm1 from its first evaluation pair, the node with the
-# default policy (recording MCAP), a `rosbag record`, and tests/ros/check_node.py, a rospy
+# roscore, `rinav-ros virtual-robot` on tm1 from its first evaluation pair (its scans on
+# /base_scan), the node with the default policy (recording MCAP) told that topic by its private
+# parameter ~scan_topic, a `rosbag record`, and tests/ros/check_node.py, a rospy
 # client that sends the goal and checks that the simulated robot reaches it, that a goal in an
 # unknown frame is refused, and that a zero command reaches /cmd_vel within the scan limit and
 # one period of the laser going silent. Then the bag is read back with rosbag's Python API.
@@ -40,17 +41,18 @@ pids+=($!)
 for _ in $(seq 50); do rostopic list >/dev/null 2>&1 && break; sleep 0.2; done
 rostopic list >/dev/null
 
-"$ros" virtual-robot --map tm1 > "$work/robot.json" 2> "$work/robot.log" &
+"$ros" virtual-robot --map tm1 --scan-topic /base_scan > "$work/robot.json" 2> "$work/robot.log" &
 robot=$!
 pids+=($robot)
+rosparam set /rinav/scan_topic /base_scan
 "$ros" node --policy weights/default-int8.postcard --record "$work/ros.mcap" 2> "$work/node.log" &
 node=$!
 pids+=($node)
-rosbag record -q -O "$work/run.bag" /scan /odom /cmd_vel /rinav/status > "$work/rosbag.log" 2>&1 &
+rosbag record -q -O "$work/run.bag" /base_scan /odom /cmd_vel /rinav/status > "$work/rosbag.log" 2>&1 &
 bag=$!
 pids+=($bag)
 
-if ! /usr/bin/python3 tests/ros/check_node.py maps/pairs/tm1.jsonl; then
+if ! /usr/bin/python3 tests/ros/check_node.py maps/pairs/tm1.jsonl /base_scan; then
     echo "--- node log"; tail -n 20 "$work/node.log"; echo "--- robot log"; tail -n 5 "$work/robot.log"
     exit 1
 fi
@@ -67,10 +69,10 @@ counts = {}
 with rosbag.Bag(sys.argv[1]) as bag:
     for topic, message, _ in bag.read_messages():
         counts[topic] = counts.get(topic, 0) + 1
-        if topic == "/scan":
+        if topic == "/base_scan":
             assert len(message.ranges) == 1080, len(message.ranges)
 print(f"rosbag: {counts}")
-for topic in ["/scan", "/odom", "/cmd_vel", "/rinav/status"]:
+for topic in ["/base_scan", "/odom", "/cmd_vel", "/rinav/status"]:
     assert counts.get(topic, 0) > 10, f"{topic}: {counts.get(topic, 0)} messages"
 PY
 test -s "$work/ros.mcap"

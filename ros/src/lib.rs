@@ -2,6 +2,7 @@
 //!
 //! - [`msgs`]: the ROS 1 messages spoken (`sensor_msgs/LaserScan`, `nav_msgs/Odometry`,
 //!   `geometry_msgs/PoseStamped` and `Twist`, `std_msgs/String`), generated from `msg/`;
+//! - [`params`]: the node's private parameters (`~scan_topic`, ...) on the parameter server;
 //! - [`scan`]: any `LaserScan` mapped onto the 1080 beams of the UTM-30LX layout the policy
 //!   and the safety field read;
 //! - [`node`]: the node: scans, odometry and goals in, `/cmd_vel` and a status out, the
@@ -16,6 +17,7 @@ pub mod msgs {
 }
 
 pub mod node;
+pub mod params;
 pub mod scan;
 pub mod virtual_robot;
 
@@ -30,14 +32,22 @@ mod tests {
         // messages of Debian's python3-sensor-msgs, -nav-msgs, -geometry-msgs and -std-msgs
         // (ROS Noetic's common_msgs 1.13, std_msgs 0.5).
         for (name, md5, expected) in [
-            ("sensor_msgs/LaserScan", sensor_msgs::LaserScan::DESCRIPTION.md5sum, "90c7ef2dc6895d81024acba2ac42f369"),
+            (
+                "sensor_msgs/LaserScan",
+                sensor_msgs::LaserScan::DESCRIPTION.md5sum,
+                "90c7ef2dc6895d81024acba2ac42f369",
+            ),
             ("nav_msgs/Odometry", nav_msgs::Odometry::DESCRIPTION.md5sum, "cd5e73d190d741a2f92e81eda573aca7"),
             (
                 "geometry_msgs/PoseStamped",
                 geometry_msgs::PoseStamped::DESCRIPTION.md5sum,
                 "d3812c3cbc69362b77dc0b19b345f8f5",
             ),
-            ("geometry_msgs/Twist", geometry_msgs::Twist::DESCRIPTION.md5sum, "9f195f881246fdfa2798d1d3eebca84a"),
+            (
+                "geometry_msgs/Twist",
+                geometry_msgs::Twist::DESCRIPTION.md5sum,
+                "9f195f881246fdfa2798d1d3eebca84a",
+            ),
             ("std_msgs/String", std_msgs::String::DESCRIPTION.md5sum, "992ce8a1687cec8c8bd883ec73ca41d1"),
         ] {
             assert_eq!(md5, expected, "{name}");

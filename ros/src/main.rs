@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use controller::layers::LayerConfig;
 use rinav_ros::node::{self, NodeConfig};
+use rinav_ros::params::{ParamError, Params};
 use rinav_ros::virtual_robot;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,7 +20,9 @@ struct Cli {
 enum Command {
     /// The node: LaserScan and Odometry in, goals from RViz's "2D Nav Goal", Twist on
     /// /cmd_vel every 200 ms (a zero command whenever not driving, and on shutdown), the
-    /// controller's state as JSON on the status topic. Ctrl-C stops it.
+    /// controller's state as JSON on the status topic. Ctrl-C stops it. Every topic, the
+    /// frame and the layer switches may also be the node's private parameters (~scan_topic,
+    /// ~frame, ~safety_field: false, ...); a flag wins over a parameter.
     Node {
         /// The policy: a weights file.
         #[arg(long, default_value = "weights/default-int8.postcard")]
@@ -32,23 +35,29 @@ enum Command {
         name: String,
         /// sensor_msgs/LaserScan in (any beam count and angle range covering the frontal
         /// 180 deg).
-        #[arg(long, default_value = "/scan")]
-        scan_topic: String,
+        /// [default: /scan]
+        #[arg(long)]
+        scan_topic: Option<String>,
         /// nav_msgs/Odometry in.
-        #[arg(long, default_value = "/odom")]
-        odom_topic: String,
+        /// [default: /odom]
+        #[arg(long)]
+        odom_topic: Option<String>,
         /// geometry_msgs/PoseStamped goals in, in the odometry frame or the robot's.
-        #[arg(long, default_value = "/move_base_simple/goal")]
-        goal_topic: String,
+        /// [default: /move_base_simple/goal]
+        #[arg(long)]
+        goal_topic: Option<String>,
         /// geometry_msgs/Twist out.
-        #[arg(long, default_value = "/cmd_vel")]
-        cmd_vel_topic: String,
+        /// [default: /cmd_vel]
+        #[arg(long)]
+        cmd_vel_topic: Option<String>,
         /// std_msgs/String (JSON: state, distance to goal, layer actions, stops, counters) out.
-        #[arg(long, default_value = "/rinav/status")]
-        status_topic: String,
+        /// [default: /rinav/status]
+        #[arg(long)]
+        status_topic: Option<String>,
         /// The odometry frame goals are given in.
-        #[arg(long, default_value = "odom")]
-        frame: String,
+        /// [default: odom]
+        #[arg(long)]
+        frame: Option<String>,
         /// Run the controller without its laser safety field (on by default, as in the
         /// firmware).
         #[arg(long)]
@@ -79,6 +88,9 @@ enum Command {
         /// The ROS master [default: $ROS_MASTER_URI, else http://localhost:11311].
         #[arg(long)]
         master: Option<String>,
+        /// Where the scans go.
+        #[arg(long, default_value = "/scan")]
+        scan_topic: String,
     },
 }
 
@@ -116,39 +128,53 @@ async fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let bytes = std::fs::read(&policy).map_err(|e| format!("{}: {e}", policy.display()))?;
             // The policy borrows its weights for the whole life of the node.
             let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-            let policy = policy_core::Policy::from_bytes(bytes).map_err(|e| format!("{}: {e}", policy.display()))?;
-            let mut layers = LayerConfig::KOBUKI;
-            if no_safety_field {
-                layers.safety_field = None;
-            }
-            if no_escape {
-                layers.escape = None;
-            }
-            if no_detour {
-                layers.detour = None;
-            }
-            if no_rear_limit {
-                layers.rear_limit = false;
-            }
+            let policy =
+                policy_core::Policy::from_bytes(bytes).map_err(|e| format!("{}: {e}", policy.display()))?;
+            let master_uri = master(uri);
+            let params = Params::of(&master_uri, &name);
+            let topic =
+                async |flag: Option<String>, key: &str, default: &str| -> Result<String, ParamError> {
+                    Ok(match flag {
+                        Some(given) => given,
+                        None => params.string(key).await?.unwrap_or_else(|| default.to_string()),
+                    })
+                };
             let config = NodeConfig {
-                master_uri: master(uri),
+                scan_topic: topic(scan_topic, "scan_topic", "/scan").await?,
+                odom_topic: topic(odom_topic, "odom_topic", "/odom").await?,
+                goal_topic: topic(goal_topic, "goal_topic", "/move_base_simple/goal").await?,
+                cmd_vel_topic: topic(cmd_vel_topic, "cmd_vel_topic", "/cmd_vel").await?,
+                status_topic: topic(status_topic, "status_topic", "/rinav/status").await?,
+                frame: topic(frame, "frame", "odom").await?,
+                layers: LayerConfig::KOBUKI,
+                master_uri,
                 name,
-                scan_topic,
-                odom_topic,
-                goal_topic,
-                cmd_vel_topic,
-                status_topic,
-                frame,
-                layers,
                 record,
             };
+            // A layer is off when its flag says so or its parameter is false.
+            let off = async |flag: bool, key: &str| -> Result<bool, ParamError> {
+                Ok(flag || params.boolean(key).await? == Some(false))
+            };
+            let mut config = config;
+            if off(no_safety_field, "safety_field").await? {
+                config.layers.safety_field = None;
+            }
+            if off(no_escape, "escape").await? {
+                config.layers.escape = None;
+            }
+            if off(no_detour, "detour").await? {
+                config.layers.detour = None;
+            }
+            if off(no_rear_limit, "rear_limit").await? {
+                config.layers.rear_limit = false;
+            }
             let refused = node::run(policy, config, ctrl_c()).await?;
             eprintln!(
                 "rinav-ros: stopped; refused {} scans, {} odometry messages, {} goals",
                 refused.scans, refused.odometry, refused.goals
             );
         }
-        Command::VirtualRobot { map, start, master: uri } => {
+        Command::VirtualRobot { map, start, master: uri, scan_topic } => {
             let world = navsim::maps::resolve_world(&map)?;
             let start = match start.as_deref() {
                 Some(&[x, y, heading]) => [x, y, heading],
@@ -159,11 +185,8 @@ async fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     .ok_or_else(|| format!("{map} has no evaluation pairs: give --start"))?,
             };
             eprintln!("virtual robot: {map} from ({:.2}, {:.2}, {:.2})", start[0], start[1], start[2]);
-            let end = virtual_robot::run(world, start, &master(uri), ctrl_c()).await?;
-            println!(
-                "{}",
-                serde_json::json!({"pose": end.pose, "crashed": end.crashed})
-            );
+            let end = virtual_robot::run(world, start, &master(uri), &scan_topic, ctrl_c()).await?;
+            println!("{}", serde_json::json!({"pose": end.pose, "crashed": end.crashed}));
         }
     }
     Ok(())

@@ -175,7 +175,9 @@ fn on_goal(shared: &Mutex<Shared>, frame: &str, goal: &geometry_msgs::PoseStampe
         Ok([pose.x + cos * x - sin * y, pose.y + sin * x + cos * y])
     } else {
         let robot = s.robot_frame.clone().unwrap_or_else(|| "(no odometry yet)".into());
-        Err(format!("goal refused: frame {given:?} is neither the odometry frame {frame:?} nor the robot's {robot:?}"))
+        Err(format!(
+            "goal refused: frame {given:?} is neither the odometry frame {frame:?} nor the robot's {robot:?}"
+        ))
     };
     match converted {
         Ok(goal) => {
@@ -237,9 +239,9 @@ pub async fn run(
     let mut controller = Controller::new(policy);
     controller.set_layers(config.layers).map_err(NodeError::Layers)?;
     let mut recording = match &config.record {
-        Some(path) => Some(
-            Recording::on_robot(path, &navsim::sim::LaserSpec::UTM30LX).map_err(NodeError::Record)?,
-        ),
+        Some(path) => {
+            Some(Recording::on_robot(path, &navsim::sim::LaserSpec::UTM30LX).map_err(NodeError::Record)?)
+        }
         None => None,
     };
     let shared = Arc::new(Mutex::new(Shared {
@@ -250,7 +252,8 @@ pub async fn run(
         refused: Refused::default(),
     }));
     let node = NodeHandle::new(&config.master_uri, &config.name).await.map_err(ros)?;
-    let cmd_vel = node.advertise::<geometry_msgs::Twist>(&config.cmd_vel_topic, 1, false).await.map_err(ros)?;
+    let cmd_vel =
+        node.advertise::<geometry_msgs::Twist>(&config.cmd_vel_topic, 1, false).await.map_err(ros)?;
     let status_out = node.advertise::<std_msgs::String>(&config.status_topic, 1, false).await.map_err(ros)?;
     let mut scans = node.subscribe::<sensor_msgs::LaserScan>(&config.scan_topic, 1).await.map_err(ros)?;
     let mut odometry = node.subscribe::<nav_msgs::Odometry>(&config.odom_topic, 1).await.map_err(ros)?;
@@ -293,14 +296,16 @@ pub async fn run(
         ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
         loop {
             ticks.tick().await;
-            let Some((cycle, refused, counters, scan, pose, goal, now)) = shared.lock().ok().and_then(|mut s| {
-                let now = s.now_ms();
-                let cycle = s.controller.tick(now)?;
-                let p = s.controller.pose();
-                let pose = [f64::from(p.x), f64::from(p.y), f64::from(p.heading)];
-                let scan = recording.is_some().then(|| s.controller.scan().to_vec());
-                Some((cycle, s.refused, s.controller.counters(), scan, pose, s.goal, now))
-            }) else {
+            let Some((cycle, refused, counters, scan, pose, goal, now)) =
+                shared.lock().ok().and_then(|mut s| {
+                    let now = s.now_ms();
+                    let cycle = s.controller.tick(now)?;
+                    let p = s.controller.pose();
+                    let pose = [f64::from(p.x), f64::from(p.y), f64::from(p.heading)];
+                    let scan = recording.is_some().then(|| s.controller.scan().to_vec());
+                    Some((cycle, s.refused, s.controller.counters(), scan, pose, s.goal, now))
+                })
+            else {
                 continue;
             };
             if let Err(e) = cmd_vel.publish(&twist(cycle.sent.v, cycle.sent.omega)).await {

@@ -232,7 +232,8 @@ mod tests {
 
     #[test]
     fn a_scan_narrower_than_the_frontal_180_degrees_is_refused_naming_what_it_covers() {
-        let g = ScanGeometry { angle_min: -60f32.to_radians(), angle_increment: ANGLE_INCREMENT, ..utm(30.0) };
+        let g =
+            ScanGeometry { angle_min: -60f32.to_radians(), angle_increment: ANGLE_INCREMENT, ..utm(30.0) };
         let error = resample(&[1.0; 481], &g).unwrap_err();
         let ScanError::Coverage { first_deg, last_deg, uncovered } = error else { panic!("{error:?}") };
         assert!((first_deg + 60.0).abs() < 1e-3 && (last_deg - 60.0).abs() < 1e-3, "{error}");

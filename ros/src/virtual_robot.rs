@@ -6,8 +6,8 @@
 //!   watchdog makes it.
 //! - `/odom` (`nav_msgs/Odometry`, frame `odom`, child `base_footprint`) out at 50 Hz: the pose
 //!   in the start pose's frame (exact: the simulator has no wheel slip).
-//! - `/scan` (`sensor_msgs/LaserScan`, frame `laser`) out at 10 Hz: the 1080 beams of the
-//!   UTM-30LX from -135 deg, 0.023-30 m.
+//! - the scan topic (`/scan` unless told; `sensor_msgs/LaserScan`, frame `laser`) out at
+//!   10 Hz: the 1080 beams of the UTM-30LX from -135 deg, 0.023-30 m.
 //! - `/virtual_robot/state` (`std_msgs/String`, JSON `{"pose": [x, y, heading], "crashed":
 //!   bool, "laser": bool}`, map frame) out at 10 Hz: the truth, for tests.
 //! - `/virtual_robot/laser` (`std_msgs/String`) in: `off` silences the laser, `on` restarts it
@@ -91,19 +91,22 @@ fn relative(start: Pose, pose: Pose) -> Pose {
     [c * dx + s * dy, -s * dx + c * dy, pose[2] - start[2]]
 }
 
-/// Runs the robot in `world` from `start` on `master_uri` until `stop` completes.
+/// Runs the robot in `world` from `start` on `master_uri`, its scans on `scan_topic`, until
+/// `stop` completes.
 pub async fn run(
     world: World,
     start: Pose,
     master_uri: &str,
+    scan_topic: &str,
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<RobotEnd, VirtualRobotError> {
     let node = NodeHandle::new(master_uri, "virtual_robot").await.map_err(ros)?;
     let odom = node.advertise::<nav_msgs::Odometry>("/odom", 10, false).await.map_err(ros)?;
-    let scan_out = node.advertise::<sensor_msgs::LaserScan>("/scan", 2, false).await.map_err(ros)?;
+    let scan_out = node.advertise::<sensor_msgs::LaserScan>(scan_topic, 2, false).await.map_err(ros)?;
     let state = node.advertise::<std_msgs::String>("/virtual_robot/state", 2, false).await.map_err(ros)?;
     let mut cmd_vel = node.subscribe::<geometry_msgs::Twist>("/cmd_vel", 1).await.map_err(ros)?;
-    let mut laser_switch = node.subscribe::<std_msgs::String>("/virtual_robot/laser", 1).await.map_err(ros)?;
+    let mut laser_switch =
+        node.subscribe::<std_msgs::String>("/virtual_robot/laser", 1).await.map_err(ros)?;
     let inputs = Arc::new(Mutex::new(Inputs { command: (0.0, 0.0), received: None, laser_on: true }));
     let listen = {
         let inputs = inputs.clone();
@@ -138,7 +141,8 @@ pub async fn run(
                 Err(_) => ((0.0, 0.0), false),
             };
             let v = if v.is_finite() { v.clamp(-robot::MAX_LINEAR, robot::MAX_LINEAR) } else { 0.0 };
-            let omega = if omega.is_finite() { omega.clamp(-robot::MAX_ANGULAR, robot::MAX_ANGULAR) } else { 0.0 };
+            let omega =
+                if omega.is_finite() { omega.clamp(-robot::MAX_ANGULAR, robot::MAX_ANGULAR) } else { 0.0 };
             let motion = robot::drive_for(world.caster(), end.pose, v, omega, STEP.as_secs_f64(), 1);
             end.pose = motion.pose;
             end.crashed |= motion.stalled;
@@ -184,7 +188,7 @@ pub async fn run(
                     intensities: Vec::new(),
                 };
                 if let Err(e) = scan_out.publish(&scan).await {
-                    eprintln!("virtual robot: /scan: {e}");
+                    eprintln!("virtual robot: {scan_topic}: {e}");
                 }
             }
             let truth = json!({"pose": end.pose, "crashed": end.crashed, "laser": laser_on});

@@ -6,8 +6,9 @@ and checks that a zero command reaches /cmd_vel within the supervisor's scan lim
 plus one control period (200 ms) of the last scan. Prints one line per check; exits non-zero on
 a failure.
 
-Usage: check_node.py PAIRS.jsonl   (the virtual robot starts at the first pair's start; its
-target, in the map frame, becomes the goal in the odometry frame, whose origin is the start)
+Usage: check_node.py PAIRS.jsonl SCAN_TOPIC   (the virtual robot starts at the first pair's
+start; its target, in the map frame, becomes the goal in the odometry frame, whose origin is
+the start; the robot's scans are on SCAN_TOPIC)
 """
 import json
 import math
@@ -70,10 +71,10 @@ def goal(publisher, x, y, frame="odom"):
     publisher.publish(message)
 
 
-def main(gx, gy, tx, ty):
+def main(gx, gy, tx, ty, scan_topic):
     rospy.init_node("check_rinav", anonymous=True)
     rospy.Subscriber("/virtual_robot/state", String, on_truth)
-    rospy.Subscriber("/scan", LaserScan, on_scan)
+    rospy.Subscriber(scan_topic, LaserScan, on_scan)
     rospy.Subscriber("/cmd_vel", Twist, on_cmd_vel)
     rospy.Subscriber("/rinav/status", String, on_status)
     goals = rospy.Publisher("/move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
@@ -130,4 +131,4 @@ if __name__ == "__main__":
     (sx, sy, st), (tx, ty) = pair["start"], pair["target"]
     dx, dy = tx - sx, ty - sy
     gx, gy = math.cos(st) * dx + math.sin(st) * dy, -math.sin(st) * dx + math.cos(st) * dy
-    main(gx, gy, tx, ty)
+    main(gx, gy, tx, ty, sys.argv[2])

@@ -133,10 +133,16 @@ impl Run {
             csv.serialize(row)?;
         }
         write_atomically(&path, &csv.into_inner().map_err(|e| e.to_string())?)?;
-        let best = kept.iter().fold(None::<Score>, |best, row| match best {
-            Some(b) if !row.beats(&b) => Some(b),
-            _ => Some(*row),
-        });
+        // Without best.bin (a run copied without it), the best starts over at the next score,
+        // so that the file is written again.
+        let best =
+            kept.iter().filter(|_| self.dir.join(BEST).exists()).fold(
+                None::<Score>,
+                |best, row| match best {
+                    Some(b) if !row.beats(&b) => Some(b),
+                    _ => Some(*row),
+                },
+            );
         self.selection = Some(Selection { every: every.max(1), set: SelectionSet::fixed()?, best });
         Ok(self)
     }

@@ -45,6 +45,9 @@ pub struct RlStage {
     /// Score the mean action every this many iterations and ship the best checkpoint by it
     /// ([`crate::rl::selection`]) instead of the last.
     pub select_every: Option<usize>,
+    /// End training episodes at their first stall ([`RlConfig::end_on_crash`]; the seed's
+    /// episodes go on).
+    pub end_on_crash: bool,
 }
 
 impl RlStage {
@@ -97,6 +100,7 @@ const SEED_STAGE: RlStage = RlStage {
     initial_std: [0.5, 0.75],
     steps_per_iteration: None,
     select_every: None,
+    end_on_crash: false,
 };
 
 /// The building recipe's training worlds (issue 12): the seed's three rooms, six seeds of each
@@ -283,7 +287,9 @@ pub const RECIPES: &[Recipe] = &[
     // Beyond the paper: a policy decisive on its own (issue 29). The building recipe with a
     // network that reads its previous command and never reverses (`Architecture::Command`),
     // post courses among the training worlds, a smaller exploration noise so that the mean
-    // action behaves as the samples do, and the checkpoint shipped chosen by its mean action.
+    // action behaves as the samples do, training episodes that end at the first stall (a
+    // forward-only robot cannot back out of it), and the checkpoint shipped chosen by its
+    // mean action.
     Recipe {
         name: "c1000+CPO_decisive",
         demos: Some("c1000"),
@@ -296,6 +302,7 @@ pub const RECIPES: &[Recipe] = &[
             initial_std: DECISIVE_STD,
             steps_per_iteration: Some(DECISIVE_STEPS),
             select_every: Some(DECISIVE_SELECT_EVERY),
+            end_on_crash: true,
         }),
         architecture: Architecture::Command,
         paper: "not in the paper",
@@ -379,6 +386,7 @@ impl Recipe {
             hidden: self.architecture.hidden(),
             architecture: self.architecture,
             seed: budget.seed,
+            end_on_crash: stage.end_on_crash,
             ..RlConfig::default()
         }
     }

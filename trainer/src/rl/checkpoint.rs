@@ -8,12 +8,16 @@
 //!
 //! Versions: 1 and 2 (until December 2026) had a frame of their own ([`legacy`]); 1 also had no
 //! domain randomisation in its configuration and migrates with it off, which is what it ran
-//! with. 3 is version 2's body in the common frame. A newer version than this build knows is an
-//! error naming both. When [`Checkpoint`] changes, freeze today's body as a layout of its own
-//! (as [`v1`] is) and bump [`VERSION`].
+//! with. 3 is version 2's body in the common frame. 4 adds `end_on_crash` to the
+//! configuration; versions 1-3 migrate with it off, as they ran. Only the configuration has
+//! changed between versions, so an old body is a [`Checkpoint`] of its frozen configuration
+//! layout ([`v1::Config`], [`v3::Config`]). A newer version than this build knows is an
+//! error naming both. When the configuration changes, freeze today's as a layout of its own
+//! and bump [`VERSION`].
 
 mod legacy;
 mod v1;
+mod v3;
 
 use super::config::RlConfig;
 use super::gaussian::GaussianPolicy;
@@ -28,7 +32,7 @@ use std::path::{Path, PathBuf};
 /// The first bytes of a checkpoint: "RICK", Reinforced-Imitation ChecKpoint.
 pub const MAGIC: [u8; 4] = *b"RICK";
 /// The version this build writes.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 
 /// A network's shape and parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -72,11 +76,12 @@ impl NetState {
     }
 }
 
-/// Everything in a checkpoint.
+/// Everything in a checkpoint; `C` is the layout of its configuration (today's, or an older
+/// version's while it is read).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Checkpoint {
+pub struct Checkpoint<C = RlConfig> {
     /// The run's settings.
-    pub config: RlConfig,
+    pub config: C,
     /// Iterations completed.
     pub iteration: usize,
     /// Wall time of those iterations, seconds.
@@ -152,6 +157,31 @@ impl fmt::Display for CheckpointError {
 
 impl std::error::Error for CheckpointError {}
 
+impl<C: Into<RlConfig>> Checkpoint<C> {
+    /// The checkpoint with its configuration migrated to today's layout.
+    fn migrate(self) -> Checkpoint {
+        Checkpoint {
+            config: self.config.into(),
+            iteration: self.iteration,
+            elapsed_seconds: self.elapsed_seconds,
+            policy: self.policy,
+            log_std: self.log_std,
+            actions: self.actions,
+            value: self.value,
+            init: self.init,
+        }
+    }
+}
+
+/// Decodes a postcard body whose configuration has the layout `C`.
+fn decode_body<C: Into<RlConfig> + for<'de> Deserialize<'de>>(
+    body: &[u8],
+) -> Result<Checkpoint, CheckpointError> {
+    let old: Checkpoint<C> =
+        postcard::from_bytes(body).map_err(|e| CheckpointError::Decode(e.to_string()))?;
+    Ok(old.migrate())
+}
+
 impl Checkpoint {
     /// The encoded file.
     pub fn to_bytes(&self) -> Result<Vec<u8>, CheckpointError> {
@@ -170,14 +200,12 @@ impl Checkpoint {
             return Err(CheckpointError::NotACheckpoint);
         } else {
             let opened = frame::open(bytes, MAGIC).map_err(CheckpointError::Frame)?;
-            if opened.version() != VERSION {
-                return Err(CheckpointError::UnsupportedVersion {
-                    found: opened.version(),
-                    supported: VERSION,
-                });
+            let version = opened.version();
+            if !(3..=VERSION).contains(&version) {
+                return Err(CheckpointError::UnsupportedVersion { found: version, supported: VERSION });
             }
             let body = opened.body().map_err(CheckpointError::Frame)?;
-            postcard::from_bytes(body).map_err(|e| CheckpointError::Decode(e.to_string()))?
+            if version == 3 { decode_body::<v3::Config>(body)? } else { decode_body::<RlConfig>(body)? }
         };
         checkpoint.policy.to_mlp(Activation::Tanh)?;
         checkpoint.value.to_mlp(Activation::Linear)?;
@@ -209,6 +237,8 @@ impl Checkpoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::architecture::Architecture;
+    use navsim::sim::domain::Domain;
 
     fn checkpoint() -> Checkpoint {
         let net = Mlp::from_params(&MlpParams::he_init(&[4, 3, 2], 1), Activation::Tanh, Activation::Tanh);
@@ -249,25 +279,38 @@ mod tests {
     #[test]
     fn a_newer_version_is_refused_naming_both_versions() {
         let bytes = checkpoint().to_bytes().unwrap();
-        assert_eq!(&bytes[..5], b"RICK\x03");
+        assert_eq!(&bytes[..5], b"RICK\x04");
         for newer in [b"RICK\x07".to_vec(), b"RINAVCK7".to_vec()] {
             let mut bad = bytes.clone();
             bad.splice(..5, newer);
             let error = Checkpoint::from_bytes(&bad).unwrap_err();
             assert!(
-                matches!(error, CheckpointError::UnsupportedVersion { found: 7, supported: 3 }),
+                matches!(error, CheckpointError::UnsupportedVersion { found: 7, supported: 4 }),
                 "{error:?}"
             );
             let message = error.to_string();
-            assert!(message.contains("version 7") && message.contains("1 to 3"), "{message}");
+            assert!(message.contains("version 7") && message.contains("1 to 4"), "{message}");
         }
+    }
+
+    /// A version 2 or 3 body from its specification: today's with the configuration's last
+    /// field, `end_on_crash` (false: one zero byte in postcard), taken out.
+    fn version_3_body(c: &Checkpoint) -> Vec<u8> {
+        assert!(!c.config.end_on_crash);
+        let mut body = postcard::to_allocvec(c).unwrap();
+        let config_len = postcard::to_allocvec(&c.config).unwrap().len();
+        assert_eq!(body.remove(config_len - 1), 0);
+        body
     }
 
     #[test]
     fn a_version_2_file_written_from_its_specification_still_reads() {
         // Version 2: "RINAVCK2", the CRC-32 of the body (little-endian), the postcard body.
-        let c = checkpoint();
-        let body = postcard::to_allocvec(&c).unwrap();
+        let c = Checkpoint {
+            config: RlConfig { domain: Domain::REAL_ROBOT, ..RlConfig::default() },
+            ..checkpoint()
+        };
+        let body = version_3_body(&c);
         let mut bytes = b"RINAVCK2".to_vec();
         bytes.extend_from_slice(&policy_core::crc32::crc32(&body).to_le_bytes());
         bytes.extend_from_slice(&body);
@@ -278,5 +321,30 @@ mod tests {
             Checkpoint::from_bytes(&bytes),
             Err(CheckpointError::Frame(FrameError::ChecksumMismatch { .. }))
         ));
+    }
+
+    #[test]
+    fn a_version_3_file_reads_with_its_episodes_going_on_after_stalls() {
+        let c = Checkpoint {
+            config: RlConfig {
+                domain: Domain::REAL_ROBOT,
+                architecture: Architecture::Command,
+                ..RlConfig::default()
+            },
+            ..checkpoint()
+        };
+        let body = version_3_body(&c);
+        let mut bytes = vec![0; frame::frame_len(3, body.len()).unwrap()];
+        frame::write(MAGIC, 3, &body, &mut bytes).unwrap();
+        assert_eq!(Checkpoint::from_bytes(&bytes).unwrap(), c);
+        // Read as version 4, the same body is one byte short.
+        frame::write(MAGIC, VERSION, &body, &mut bytes).unwrap();
+        assert!(matches!(Checkpoint::from_bytes(&bytes), Err(CheckpointError::Decode(_))));
+    }
+
+    #[test]
+    fn version_4_keeps_end_on_crash() {
+        let c = Checkpoint { config: RlConfig { end_on_crash: true, ..RlConfig::default() }, ..checkpoint() };
+        assert_eq!(Checkpoint::from_bytes(&c.to_bytes().unwrap()).unwrap(), c);
     }
 }

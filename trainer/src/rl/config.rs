@@ -113,6 +113,15 @@ pub struct RlConfig {
     /// Stage world is noiseless. Added in checkpoint version 2; older runs have it off.
     #[serde(default)]
     pub domain: Domain,
+    /// End a training episode at its first stall, as evaluation episodes end: seed false, its
+    /// Stage episodes go on after a stall and every stalled step costs 1. A forward-only
+    /// policy ([`Architecture::Command`]) cannot back out of a contact, so its stalled steps
+    /// pile up cost until the timeout (J_C 16-20 against the limit 0.4) and CPO spends every
+    /// update on its infeasible recovery, which ignores the reward
+    /// (`results/c1000+CPO_decisive-stalls/`). Added in checkpoint version 4; older runs
+    /// have it off.
+    #[serde(default)]
+    pub end_on_crash: bool,
 }
 
 impl RlConfig {
@@ -151,6 +160,7 @@ impl Default for RlConfig {
             seed: 1,
             checkpoint_every: 5,
             domain: Domain::OFF,
+            end_on_crash: false,
         }
     }
 }

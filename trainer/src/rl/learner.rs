@@ -122,6 +122,7 @@ impl Learner {
             observation_only: true,
             domain: self.config.domain,
             clip_commands: self.config.architecture.clips_commands(),
+            end_on_crash: self.config.end_on_crash,
             ..EpisodeConfig::training(self.config.reward.into())
         }
     }
@@ -406,6 +407,33 @@ mod tests {
             }
             assert!(moved, "{algorithm:?}: some step accepted");
         }
+    }
+
+    #[test]
+    fn with_end_on_crash_a_training_episode_ends_at_its_first_stall() {
+        // A forward-only He-initialised network in a small room: it stalls often.
+        let config = RlConfig {
+            maps: vec!["simple".into()],
+            hidden: vec![24, 12],
+            architecture: crate::architecture::Architecture::Command,
+            ..RlConfig::default()
+        };
+        let stalled_steps = |end_on_crash: bool| {
+            let config = RlConfig { end_on_crash, ..config.clone() };
+            let Start { policy, value, .. } = initial_networks(&config, None).unwrap();
+            let learner = Learner::new(config.clone(), policy, value, training_worlds(&config).unwrap());
+            let batch =
+                collect(&learner.policy, &learner.worlds, learner.episode_config(), 6, 3000, 5).unwrap();
+            let crashed: Vec<_> = batch.episodes.iter().filter(|e| e.crashed).collect();
+            assert!(crashed.len() >= 3, "{} crashes", crashed.len());
+            crashed
+                .iter()
+                .map(|e| batch.costs[e.start..e.start + e.len].iter().sum::<f64>())
+                .collect::<Vec<_>>()
+        };
+        // The seed's episodes go on against the obstacle; these end with the one stalled step.
+        assert!(stalled_steps(false).iter().any(|&c| c > 1.0));
+        assert!(stalled_steps(true).iter().all(|&c| c == 1.0));
     }
 
     #[test]

@@ -1,9 +1,9 @@
 //! Checkpoints of format versions 1 and 2 (written until December 2026), kept only to read
 //! them: the magic `RINAVCK`, the version as one ASCII digit, the CRC-32 (IEEE, little-endian)
-//! of the body, then the postcard body. Version 1's body is [`super::v1`]'s layout; version
-//! 2's is today's [`Checkpoint`].
+//! of the body, then the postcard body: a [`Checkpoint`] of the configuration layout
+//! [`super::v1::Config`] (version 1) or [`super::v3::Config`] (version 2).
 
-use super::{Checkpoint, CheckpointError, v1};
+use super::{Checkpoint, CheckpointError, decode_body, v1, v3};
 use policy_core::crc32::crc32;
 use policy_core::frame::FrameError;
 
@@ -37,10 +37,5 @@ pub(super) fn from_bytes(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
     if stored != computed {
         return Err(CheckpointError::Frame(FrameError::ChecksumMismatch { stored, computed }));
     }
-    let decode = |e: postcard::Error| CheckpointError::Decode(e.to_string());
-    Ok(if version == 1 {
-        postcard::from_bytes::<v1::Checkpoint>(body).map_err(decode)?.into()
-    } else {
-        postcard::from_bytes(body).map_err(decode)?
-    })
+    if version == 1 { decode_body::<v1::Config>(body) } else { decode_body::<v3::Config>(body) }
 }

@@ -48,6 +48,8 @@ pub struct RlStage {
     /// End training episodes at their first stall ([`RlConfig::end_on_crash`]; the seed's
     /// episodes go on).
     pub end_on_crash: bool,
+    /// CPO's limit on the mean discounted cost per episode ([`RlConfig::cost_limit`]).
+    pub cost_limit: f64,
 }
 
 impl RlStage {
@@ -101,6 +103,8 @@ const SEED_STAGE: RlStage = RlStage {
     steps_per_iteration: None,
     select_every: None,
     end_on_crash: false,
+    // seed `--safety_desired_threshold 0.4`
+    cost_limit: 0.4,
 };
 
 /// The building recipe's training worlds (issue 12): the seed's three rooms, six seeds of each
@@ -303,6 +307,7 @@ pub const RECIPES: &[Recipe] = &[
             steps_per_iteration: Some(DECISIVE_STEPS),
             select_every: Some(DECISIVE_SELECT_EVERY),
             end_on_crash: true,
+            cost_limit: DECISIVE_COST_LIMIT,
         }),
         architecture: Architecture::Command,
         paper: "not in the paper",
@@ -336,6 +341,14 @@ const DECISIVE_STD: [f64; 2] = [0.15, 0.4];
 /// The decisive recipe's batch: 30,000 steps (half the seed's 60,000), so that its 1000
 /// iterations take about half the seed's wall time on two cores.
 const DECISIVE_STEPS: usize = 30_000;
+
+/// The decisive recipe's cost limit. Its episodes end at the first stall, so J_C is the
+/// discounted probability of a crash: at its first iterations J_C 0.29 came with 53% crashes
+/// in training, so the seed's 0.4 (set for stalled steps that go on counting) does not bind.
+/// 0.05 asks for about 9% crashes in training (with its noise and randomisation), the
+/// reduction of J_C (about 80%) that the building recipe's CPO steps reached mostly through
+/// their recoverable case 1.
+const DECISIVE_COST_LIMIT: f64 = 0.05;
 
 /// Iterations between two scores of the decisive recipe's mean action (120 episodes, about
 /// the time of one iteration).
@@ -387,6 +400,7 @@ impl Recipe {
             architecture: self.architecture,
             seed: budget.seed,
             end_on_crash: stage.end_on_crash,
+            cost_limit: stage.cost_limit,
             ..RlConfig::default()
         }
     }

@@ -78,6 +78,13 @@ impl State {
         }
     }
 
+    /// The state of a CAN status frame's code; `None` for a code no state has.
+    pub fn from_code(code: u8) -> Option<State> {
+        [State::Idle, State::Driving, State::GoalReached, State::SafetyStop]
+            .into_iter()
+            .find(|s| s.code() == code)
+    }
+
     /// Code of the state in the CAN status frame.
     pub fn code(self) -> u8 {
         match self {

@@ -174,6 +174,11 @@ enum Command {
         /// Keep the laser silent (a lost link: the image must hold the base still).
         #[arg(long)]
         silent_laser: bool,
+        /// Record every episode as MCAP, in the order they finish (the map, each scan the
+        /// laser cast with the pose it was cast from, the target, the command the base got,
+        /// the heartbeat's state and layer actions).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -386,6 +391,11 @@ fn print_hil(r: &hil::HilReport) {
         r.watchdog_resets,
         r.image_faults
     );
+    let l = &r.layer_cycles;
+    println!(
+        "layers: of {} control cycles, safety field {}, escape {}, detour {}, rear limit {}",
+        r.heartbeats, l.safety_field, l.escape, l.detour, l.reverse_limit
+    );
     println!(
         "image: flash {} bytes, RAM {} bytes ({} stack); {:.0} s of episodes on the image's clock in {:.0} s of wall time",
         r.flash_bytes, r.ram_bytes, r.stack_bytes, r.episode_seconds, r.wall_seconds
@@ -575,7 +585,18 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 return Err("the int8 image is not bit-exact or over a budget".into());
             }
         }
-        Command::Hil { policy, maps, episodes, jobs, time_limit, faults, seed, silent_laser, json } => {
+        Command::Hil {
+            policy,
+            maps,
+            episodes,
+            jobs,
+            time_limit,
+            faults,
+            seed,
+            silent_laser,
+            record,
+            json,
+        } => {
             let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
                 .map_err(|e| format!("--time-limit {time_limit}: {e}"))?;
             let config = hil::HilConfig {
@@ -590,8 +611,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 |k: usize, n: usize, map: &str, outcome: navsim::sim::env::Outcome, seconds: f64| {
                     eprintln!("episode {k}/{n} ({map}): {outcome:?} after {seconds:.1} s");
                 };
-            let report =
-                hil::run(&firmware_sim::cortex_m::CortexM::default_for_repo(), &policy, &config, &progress)?;
+            let laser = navsim::sim::LaserSpec::UTM30LX;
+            let mut recording = record.as_deref().map(|path| Recording::create(path, &laser)).transpose()?;
+            let setup = firmware_sim::cortex_m::CortexM::default_for_repo();
+            let report = hil::run(&setup, &policy, &config, &progress, recording.as_mut())?;
+            if let Some(recording) = recording {
+                recording.finish()?;
+            }
             if json {
                 println!("{}", serde_json::to_string(&report)?);
             } else {

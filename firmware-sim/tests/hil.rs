@@ -12,9 +12,13 @@ use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::realtime::{Devices, OutputFaults};
 use navsim::maps::resolve_map;
 use navsim::pairs;
+use navsim::rollout::Recording;
+use navsim::sim::LaserSpec;
 use navsim::sim::env::Outcome;
 use navsim::sim::world::World;
-use std::path::PathBuf;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 fn weights() -> PathBuf {
@@ -30,6 +34,7 @@ fn setup(devices: Devices, faults: OutputFaults, seconds: u64) -> EpisodeSetup {
         devices,
         faults,
         time_limit: Duration::from_secs(seconds),
+        record: false,
     }
 }
 
@@ -52,9 +57,21 @@ fn assert_image_survived(episode: &HilEpisode) {
 
 #[test]
 #[ignore = "needs the Cortex-M toolchain (scripts/install-cortex-m-toolchain.sh); CI runs it"]
-fn the_image_drives_the_virtual_robot_to_the_goal_within_its_budgets() {
+fn the_image_drives_the_virtual_robot_to_the_goal_within_its_budgets_and_its_run_is_recorded() {
     let config = HilConfig { maps: vec!["maze".into()], episodes: 2, ..HilConfig::default() };
-    let report = hil::run(&CortexM::default_for_repo(), &weights(), &config, &|_, _, _, _, _| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hil.mcap");
+    let mut recording = Recording::create(&path, &LaserSpec::UTM30LX).unwrap();
+    let report = hil::run(
+        &CortexM::default_for_repo(),
+        &weights(),
+        &config,
+        &|_, _, _, _, _| {},
+        Some(&mut recording),
+    )
+    .unwrap();
+    recording.finish().unwrap();
+    check_recording(&path, &report);
     assert_eq!(report.episodes, 2);
     assert_eq!(report.eval_success, 1.0, "trainer eval reaches both goals: {report:?}");
     // The image runs on its own clock against devices on it, not in lockstep with the
@@ -111,4 +128,54 @@ fn a_silent_laser_or_base_gives_a_safe_stop() {
         assert!(moved < 1e-9, "{devices:?}: the base moved {moved} m");
         assert!(episode.robot.commands.iter().all(|&(speed, _)| speed == 0), "{devices:?}");
     }
+}
+
+/// The recording of a HIL run read back with the `mcap` crate's reader: an episode per
+/// episode, every scan with its pose, the command and the state, no network command (the
+/// image does not report it), scans 200 ms apart on the image's clock (the driver asks the
+/// laser for every 8th of its 25 ms scans), each one the simulator's own scan from the pose
+/// recorded with it, and the outcomes of the report.
+fn check_recording(path: &Path, report: &hil::HilReport) {
+    let bytes = std::fs::read(path).unwrap();
+    let world = navsim::maps::resolve_world("maze").unwrap();
+    let mut topics: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        let value: Value = serde_json::from_slice(&message.data).unwrap();
+        topics.entry(message.channel.topic.clone()).or_default().push((message.log_time, value));
+    }
+    let count = |topic: &str| topics.get(topic).map_or(0, Vec::len);
+    assert_eq!((count("/map"), count("/episode"), count("/command/policy")), (2, 2, 0));
+    let scans = &topics["/scan"];
+    assert!(scans.len() > 20, "{} scans", scans.len());
+    for topic in ["/pose", "/tf", "/command/sent", "/controller", "/target"] {
+        assert_eq!(count(topic), scans.len(), "{topic}");
+    }
+    let laser = LaserSpec::UTM30LX;
+    let mut cast = vec![0.0f32; laser.beams];
+    for ((_, scan), (_, pose)) in scans.iter().zip(&topics["/pose"]).step_by(7) {
+        let p = &pose["pose"];
+        let (x, y) = (p["position"]["x"].as_f64().unwrap(), p["position"]["y"].as_f64().unwrap());
+        let heading =
+            2.0 * p["orientation"]["z"].as_f64().unwrap().atan2(p["orientation"]["w"].as_f64().unwrap());
+        laser.scan(world.caster(), [x, y, heading], &mut cast);
+        let ranges = scan["ranges"].as_array().unwrap();
+        assert_eq!(ranges.len(), 1080);
+        for (k, (r, c)) in ranges.iter().zip(&cast).enumerate() {
+            match r.as_f64() {
+                Some(r) => assert!((r - f64::from(*c)).abs() < 1e-3, "beam {k}: {r} recorded, {c} cast"),
+                None => assert!(!c.is_finite(), "beam {k}: no return recorded, {c} cast"),
+            }
+        }
+    }
+    let mut gaps: Vec<u64> = scans.windows(2).map(|w| w[1].0.saturating_sub(w[0].0)).collect();
+    gaps.sort_unstable();
+    let median = gaps[gaps.len() / 2];
+    assert!((150_000_000..=250_000_000).contains(&median), "median scan gap {median} ns");
+    let states: Vec<&str> = topics["/controller"].iter().map(|(_, v)| v["state"].as_str().unwrap()).collect();
+    assert!(states.contains(&"driving"), "{states:?}");
+    let ends = states.iter().filter(|s| ["success", "timeout", "crash"].contains(s)).count();
+    assert_eq!(ends, 2);
+    let successes = states.iter().filter(|&&s| s == "success").count();
+    assert_eq!(successes as f64, report.success * report.episodes as f64);
 }

@@ -136,8 +136,14 @@ pub fn run_policy(
 pub struct Recording {
     recorder: Option<Recorder>,
     clock_ns: u64,
+    episode_start_ns: u64,
     episodes: usize,
     error: Option<RecordError>,
+}
+
+/// From the robot centre to the target, m.
+fn distance(pose: Pose, target: [f64; 2]) -> f64 {
+    (target[0] - pose[0]).hypot(target[1] - pose[1])
 }
 
 /// Control period, ns.
@@ -165,7 +171,7 @@ impl Recording {
             forward_offset: laser.forward_offset,
         };
         let recorder = Recorder::create(path, frame, geometry)?;
-        Ok(Recording { recorder: Some(recorder), clock_ns: 0, episodes: 0, error: None })
+        Ok(Recording { recorder: Some(recorder), clock_ns: 0, episode_start_ns: 0, episodes: 0, error: None })
     }
 
     /// [`Recording::period`] at `time_ns` on the run's own clock (a robot's).
@@ -184,6 +190,23 @@ impl Recording {
         self.period(scan, pose, target, policy, sent, state);
     }
 
+    /// [`Recording::period`] `elapsed_ns` after the start of the episode ([`Recording::begin`]):
+    /// a run on a clock of its own, recorded once it has ended (the HIL's, on the board
+    /// image's clock).
+    #[allow(clippy::too_many_arguments)]
+    pub fn period_after(
+        &mut self,
+        elapsed_ns: u64,
+        scan: &[f32],
+        pose: Pose,
+        target: [f64; 2],
+        policy: Option<(f32, f32)>,
+        sent: Sent,
+        state: &str,
+    ) {
+        self.period_at(self.episode_start_ns + elapsed_ns, scan, pose, target, policy, sent, state);
+    }
+
     fn keep(&mut self, result: Result<(), RecordError>) {
         if let Err(e) = result {
             self.error.get_or_insert(e);
@@ -193,6 +216,7 @@ impl Recording {
 
     /// The start of an episode on `world`: its map and pair.
     pub fn begin(&mut self, world: &World, pair: Pair) {
+        self.episode_start_ns = self.clock_ns;
         let Some(recorder) = self.recorder.as_mut() else { return };
         let episode =
             Episode { index: self.episodes, map: world.name(), start: pair.start, target: pair.target };
@@ -217,7 +241,7 @@ impl Recording {
         let Some(recorder) = self.recorder.as_mut() else { return };
         let status = ControllerStatus {
             state,
-            distance_to_goal: Some((target[0] - pose[0]).hypot(target[1] - pose[1])),
+            distance_to_goal: Some(distance(pose, target)),
             safety_limited: sent.limited,
             escaping: sent.escaped,
             detouring: sent.detoured,
@@ -247,7 +271,7 @@ impl Recording {
         };
         let status = ControllerStatus {
             state,
-            distance_to_goal: Some((target[0] - pose[0]).hypot(target[1] - pose[1])),
+            distance_to_goal: Some(distance(pose, target)),
             ..ControllerStatus::default()
         };
         let period = Period {

@@ -9,7 +9,7 @@
 //! | --- | --- | --- | --- |
 //! | 0x121 | goal | host -> controller | 8: x mm (i32), y mm (i32), odometry frame |
 //! | 0x122 | base command | controller -> host | 6: v mm/s (i16), omega mrad/s (i16), sequence (u8), source (u8: 0 policy, 1 stop, 2 safety stop) |
-//! | 0x123 | status / heartbeat | controller -> host | 8: state (u8), safety flags (u8), sequence (u8), reserved (u8, 0), distance to goal cm (u16, 65535 = none), cycle compute time in 0.1 ms (u16) |
+//! | 0x123 | status / heartbeat | controller -> host | 8: state (u8), safety flags (u8), sequence (u8), layer actions (u8, [`LayerActions`] bits), distance to goal cm (u16, 65535 = none), cycle compute time in 0.1 ms (u16) |
 //! | 0x124 | cycle timing | controller -> host | 8: busy core-clock cycles of the last control period (u32), deadline misses so far (u16), sequence (u8), received bytes lost so far (u8, saturating) |
 //! | 0x125 | boot | controller -> host | 2: reset cause (u8, [`ResetCause`] bits), clock source (u8, [`ClockSource`]) |
 //! | 0x126 | memory | controller -> host | 4: stack high-water mark, bytes (u32) |
@@ -94,10 +94,43 @@ pub struct Status {
     pub safety: u8,
     /// Heartbeat counter, modulo 256.
     pub sequence: u8,
+    /// Which layer changed the policy's command in the cycle.
+    pub layers: LayerActions,
     /// Distance to the goal, cm ([`NO_DISTANCE`] without a goal).
     pub distance_to_goal_cm: u16,
     /// Compute time of the last control cycle, units of 0.1 ms.
     pub cycle_time_100us: u16,
+}
+
+/// The layers that acted in a control cycle, one bit each (the status frame's byte 3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LayerActions(pub u8);
+
+impl LayerActions {
+    /// The laser safety field limited the command.
+    pub const SAFETY_FIELD: u8 = 1;
+    /// The escape drove instead of the policy.
+    pub const ESCAPE: u8 = 2;
+    /// The detour drove instead of the policy.
+    pub const DETOUR: u8 = 4;
+    /// The rear limit held a reversing command.
+    pub const REVERSE_LIMIT: u8 = 8;
+
+    /// Those of `cycle`.
+    pub fn of_cycle(cycle: &crate::Cycle) -> Self {
+        let bit = |on: bool, bit: u8| if on { bit } else { 0 };
+        LayerActions(
+            bit(cycle.safety.is_some_and(|s| s.intervened), Self::SAFETY_FIELD)
+                | bit(cycle.escaping, Self::ESCAPE)
+                | bit(cycle.detouring, Self::DETOUR)
+                | bit(cycle.reverse_limited, Self::REVERSE_LIMIT),
+        )
+    }
+
+    /// Whether the bit `bit` is set.
+    pub fn has(self, bit: u8) -> bool {
+        self.0 & bit != 0
+    }
 }
 
 /// What the controller's last control period cost, for budgets and deadline checks.
@@ -173,6 +206,7 @@ impl Status {
             state: cycle.state.code(),
             safety: cycle.stops.bits(),
             sequence,
+            layers: LayerActions::of_cycle(cycle),
             distance_to_goal_cm: cycle
                 .distance_to_goal
                 .map_or(NO_DISTANCE, |d| libm::roundf(d * 100.0).clamp(0.0, 65534.0) as u16),
@@ -364,6 +398,7 @@ pub fn encode<F: Frame>(message: &Message) -> Result<F, CanError> {
             data[0] = s.state;
             data[1] = s.safety;
             data[2] = s.sequence;
+            data[3] = s.layers.0;
             data[4..6].copy_from_slice(&s.distance_to_goal_cm.to_le_bytes());
             data[6..8].copy_from_slice(&s.cycle_time_100us.to_le_bytes());
             (STATUS_ID, 8)
@@ -448,6 +483,7 @@ pub fn decode<F: Frame>(frame: &F) -> Result<Message, CanError> {
                 state: byte(0),
                 safety: byte(1),
                 sequence: byte(2),
+                layers: LayerActions(byte(3)),
                 distance_to_goal_cm: u16::from_le_bytes(le16(data, 4)),
                 cycle_time_100us: u16::from_le_bytes(le16(data, 6)),
             }))
@@ -551,11 +587,12 @@ mod tests {
             state: 3,
             safety: 0b101,
             sequence: 255,
+            layers: LayerActions(LayerActions::ESCAPE | LayerActions::REVERSE_LIMIT),
             distance_to_goal_cm: 0x1234,
             cycle_time_100us: 9,
         };
         let f: BasicFrame = encode(&Message::Status(s)).unwrap();
-        assert_eq!(f.data(), [3, 5, 255, 0, 0x34, 0x12, 9, 0]);
+        assert_eq!(f.data(), [3, 5, 255, 0b1010, 0x34, 0x12, 9, 0]);
         let t = TunnelChunk { sequence: 9, len: 3, bytes: [0xAA, 0x55, 0x03, 0, 0, 0, 0] };
         let f: BasicFrame = encode(&Message::TunnelToBase(t)).unwrap();
         assert_eq!(

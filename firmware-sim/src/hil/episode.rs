@@ -18,10 +18,10 @@
 use super::telemetry::Telemetry;
 use crate::cortex_m::{CortexMError, err};
 use crate::sil::pty::PtyPair;
-use crate::sil::realtime::{Devices, OutputFaults, Pace, RobotLog, RobotOptions, VirtualRobot};
+use crate::sil::realtime::{Devices, LiveScan, OutputFaults, Pace, RobotLog, RobotOptions, VirtualRobot};
 use crate::sil::run::goal_in_start_frame;
 use controller::can::slcan;
-use controller::can::{BasicFrame, Goal, Message, encode};
+use controller::can::{BasicFrame, Goal, LayerActions, Message, encode};
 use navsim::pairs::Pair;
 use navsim::sim::env::{GOAL_TOLERANCE, Outcome};
 use navsim::sim::world::World;
@@ -52,6 +52,23 @@ pub struct EpisodeSetup {
     pub faults: OutputFaults,
     /// Give up after this long from the goal, on the image's clock.
     pub time_limit: Duration,
+    /// Keep every scan of the episode, with what the base was told ([`HilEpisode::samples`]).
+    pub record: bool,
+}
+
+/// One scan of a recorded episode, with what the robot was doing when the harness saw it.
+#[derive(Clone, Debug)]
+pub struct HilSample {
+    /// Since the goal was sent, on the image's clock, ms.
+    pub elapsed_ms: u64,
+    /// The scan as the laser cast it, and the pose it was cast from.
+    pub scan: LiveScan,
+    /// The base control in force (speed mm/s, radius mm).
+    pub command: (i16, i16),
+    /// The image's last heartbeat: the controller's state and the layers that acted.
+    pub state: &'static str,
+    /// Its layer actions.
+    pub layers: LayerActions,
 }
 
 /// One finished episode.
@@ -73,6 +90,8 @@ pub struct HilEpisode {
     pub host_bytes_sent: usize,
     /// Whether QEMU was still running at the end (it must be: the image never exits).
     pub image_alive: bool,
+    /// Every scan after the goal, when [`EpisodeSetup::record`] asks for them.
+    pub samples: Vec<HilSample>,
 }
 
 /// Kills QEMU when dropped, whatever ends the episode.
@@ -144,6 +163,7 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
     let (mut goal_sent_ms, mut host_bytes_sent) = (None::<u64>, 0);
     let (mut last_uptime, mut last_progress) = (None::<u32>, Instant::now());
     let mut image_stalled = false;
+    let (mut samples, mut scans_seen) = (Vec::new(), 0);
     let outcome = loop {
         std::thread::sleep(POLL);
         if let Some(why) = exited(&mut qemu)? {
@@ -169,6 +189,18 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
             continue;
         };
         let live = robot.live();
+        if setup.record && live.scans != scans_seen {
+            scans_seen = live.scans;
+            if let Some(scan) = live.scan.clone() {
+                samples.push(HilSample {
+                    elapsed_ms: now_ms.saturating_sub(goal_ms),
+                    scan,
+                    command: live.command,
+                    state: telemetry.state_name(),
+                    layers: telemetry.status.map_or(LayerActions(0), |s| s.layers),
+                });
+            }
+        }
         if (live.pose[0] - pair.target[0]).hypot(live.pose[1] - pair.target[1]) < GOAL_TOLERANCE {
             break Outcome::Success;
         }
@@ -202,6 +234,7 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
         host_bytes_sent,
         image_alive,
         image_stalled,
+        samples,
     })
 }
 

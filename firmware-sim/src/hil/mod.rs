@@ -13,15 +13,17 @@ pub mod episode;
 pub mod telemetry;
 
 use crate::cortex_m::{CortexM, CortexMError, err, sizes};
+use crate::sil::kobuki::{body_velocity, wheel_speeds};
 use crate::sil::realtime::{Devices, OutputFaults};
 use crate::sil::report::{MapResult, shares};
 use controller::can::ClockSource;
+use controller::can::LayerActions;
 use controller::layers::Layers;
 use controller::safety::SafetyConfig;
 use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
 use navsim::maps::resolve_map;
 use navsim::pairs::{self, Pair};
-use navsim::rollout::Sent;
+use navsim::rollout::{Recording, Sent};
 use navsim::sim::env::{EVALUATION_TIMEOUT, Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
 use navsim::stats::percentile;
@@ -31,7 +33,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
+use telemetry::LayerCycles;
 
 /// Core-clock cycles per instruction under QEMU: 168 MHz x 1 ns.
 const CYCLES_PER_INSTRUCTION: f64 = 0.168;
@@ -126,6 +130,10 @@ pub struct HilReport {
     pub cycle_instructions_max: u64,
     /// Late or overrun control cycles, as the image counts them.
     pub deadline_misses: u64,
+    /// Heartbeats received (one per control cycle).
+    pub heartbeats: u64,
+    /// Of those, the cycles in which each layer acted.
+    pub layer_cycles: LayerCycles,
     /// Boots after the first within an episode (QEMU models no watchdog: any reset counts).
     pub watchdog_resets: usize,
     /// Heartbeats with the image's fault state (its panic handler ran).
@@ -202,13 +210,47 @@ fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
 /// how it ended, and its time on the image's clock, s.
 pub type Progress<'a> = &'a (dyn Fn(usize, usize, &str, Outcome, f64) + Sync);
 
+/// Writes a finished episode into `recording`: the map and the pair, every scan with the pose
+/// it was cast from, the base control in force (as (v, omega)) and the heartbeat's state and
+/// layer actions, then the outcome. The network's own command is not on the image's host
+/// port, so `/command/policy` has no messages.
+fn record_episode(recording: &mut Recording, world: &World, pair: Pair, episode: &HilEpisode) {
+    recording.begin(world, pair);
+    for sample in &episode.samples {
+        let (v, omega) = body_velocity(wheel_speeds(sample.command.0, sample.command.1));
+        let sent = Sent {
+            v: v as f32,
+            omega: omega as f32,
+            limited: sample.layers.has(LayerActions::SAFETY_FIELD),
+            escaped: sample.layers.has(LayerActions::ESCAPE),
+            detoured: sample.layers.has(LayerActions::DETOUR),
+            reverse_limited: sample.layers.has(LayerActions::REVERSE_LIMIT),
+        };
+        let (scan, pose) = (&sample.scan.ranges, sample.scan.pose);
+        recording.period_after(
+            sample.elapsed_ms * 1_000_000,
+            scan,
+            pose,
+            pair.target,
+            None,
+            sent,
+            sample.state,
+        );
+    }
+    if let Some(last) = episode.samples.last() {
+        recording.end(&last.scan.ranges, episode.robot.pose, pair.target, episode.outcome);
+    }
+}
+
 /// Runs the HIL on `config.maps` with the weights file `weights`, telling `progress` about
-/// every finished episode.
+/// every finished episode and writing it into `recording` when one is given (in the order
+/// they finish).
 pub fn run(
     setup: &CortexM,
     weights: &Path,
     config: &HilConfig,
     progress: Progress<'_>,
+    recording: Option<&mut Recording>,
 ) -> Result<HilReport, CortexMError> {
     let started = Instant::now();
     let bytes = std::fs::read(weights).map_err(|e| err(format!("{}: {e}", weights.display())))?;
@@ -221,7 +263,9 @@ pub fn run(
         devices: config.devices,
         faults: config.faults,
         time_limit: config.time_limit,
+        record: recording.is_some(),
     };
+    let recording = recording.map(Mutex::new);
     let mut work: Vec<(String, World, Pair)> = Vec::new();
     for name in &config.maps {
         let map = resolve_map(name).map_err(|e| err(format!("{name}: {e}")))?;
@@ -238,9 +282,14 @@ pub fn run(
                     loop {
                         let k = next.fetch_add(1, Ordering::Relaxed);
                         let Some((name, world, pair)) = work.get(k) else { break };
-                        let episode = run_episode(&episode_setup, world.clone(), *pair);
-                        if let Ok(e) = &episode {
+                        let mut episode = run_episode(&episode_setup, world.clone(), *pair);
+                        if let Ok(e) = &mut episode {
                             progress(k + 1, work.len(), name, e.outcome, e.seconds);
+                            if let Some(recording) = &recording {
+                                let mut recording = recording.lock().unwrap_or_else(PoisonError::into_inner);
+                                record_episode(&mut recording, world, *pair, e);
+                            }
+                            e.samples = Vec::new();
                         }
                         done.push(episode.map(|e| (k, e)));
                     }
@@ -301,6 +350,8 @@ pub fn run(
         report.image_stalls += usize::from(e.image_stalled);
         report.episode_seconds += e.seconds;
         report.stack_bytes = report.stack_bytes.max(u64::from(t.stack_bytes));
+        report.heartbeats += u64::from(t.heartbeats);
+        report.layer_cycles += t.layer_cycles;
         let b = &mut report.bytes;
         b.kobuki_in += e.robot.feedback_bytes as u64;
         b.kobuki_commands += e.robot.commands.len() as u64;

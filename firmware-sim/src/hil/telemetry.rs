@@ -1,7 +1,9 @@
 //! What the board image tells its host port: SLCAN lines of the CAN mapping, gathered.
 
+use controller::State;
 use controller::can::slcan::{Line, LineDecoder};
-use controller::can::{ClockSource, Message, Status, decode};
+use controller::can::{ClockSource, LayerActions, Message, Status, decode};
+use serde::Serialize;
 
 /// State code of the image's heartbeat after a fault (its panic handler's).
 pub const FAULT_STATE: u8 = 0xFF;
@@ -14,6 +16,10 @@ pub struct Telemetry {
     pub boots: Vec<ClockSource>,
     /// The last heartbeat.
     pub status: Option<Status>,
+    /// Heartbeats received: one per control cycle.
+    pub heartbeats: u32,
+    /// Control cycles in which each layer acted, from the heartbeats.
+    pub layer_cycles: LayerCycles,
     /// Heartbeats with the fault state.
     pub faults: u32,
     /// Busy core-clock cycles of every control period.
@@ -53,6 +59,8 @@ impl Telemetry {
                     if status.state == FAULT_STATE {
                         self.faults += 1;
                     }
+                    self.heartbeats += 1;
+                    self.layer_cycles.count(status.layers);
                     self.status = Some(status);
                 }
                 Ok(Message::Timing(timing)) => {
@@ -67,8 +75,49 @@ impl Telemetry {
         }
     }
 
+    /// The controller's state in the last heartbeat, by name ("fault" after the panic handler
+    /// ran, "none" before the first heartbeat, "unknown" for a code no state has).
+    pub fn state_name(&self) -> &'static str {
+        match self.status.map(|s| s.state) {
+            None => "none",
+            Some(FAULT_STATE) => "fault",
+            Some(code) => State::from_code(code).map_or("unknown", State::name),
+        }
+    }
+
     /// Resets after the first boot.
     pub fn resets(&self) -> usize {
         self.boots.len().saturating_sub(1)
+    }
+}
+
+/// Control cycles in which each layer acted, as the heartbeats report them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct LayerCycles {
+    /// The laser safety field limited the command.
+    pub safety_field: u32,
+    /// The escape drove.
+    pub escape: u32,
+    /// The detour drove.
+    pub detour: u32,
+    /// The rear limit held a reversing command.
+    pub reverse_limit: u32,
+}
+
+impl LayerCycles {
+    fn count(&mut self, layers: LayerActions) {
+        self.safety_field += u32::from(layers.has(LayerActions::SAFETY_FIELD));
+        self.escape += u32::from(layers.has(LayerActions::ESCAPE));
+        self.detour += u32::from(layers.has(LayerActions::DETOUR));
+        self.reverse_limit += u32::from(layers.has(LayerActions::REVERSE_LIMIT));
+    }
+}
+
+impl std::ops::AddAssign for LayerCycles {
+    fn add_assign(&mut self, other: LayerCycles) {
+        self.safety_field += other.safety_field;
+        self.escape += other.escape;
+        self.detour += other.detour;
+        self.reverse_limit += other.reverse_limit;
     }
 }

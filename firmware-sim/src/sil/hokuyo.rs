@@ -182,10 +182,20 @@ impl VirtualHokuyo {
 /// Distances (mm, or error code 1) of all 1081 steps for a robot at `pose`: step s looks at
 /// (s - 540) · 0.25 deg, so step k is ROS beam k for k < 1080.
 pub fn step_distances(caster: &RayCaster, pose: Pose) -> Vec<u32> {
-    let laser = LaserSpec::UTM30LX;
+    distances_of_steps(&step_ranges(caster, pose))
+}
+
+/// The ranges (m) of all 1081 steps for a robot at `pose`, as the simulator casts them.
+pub fn step_ranges(caster: &RayCaster, pose: Pose) -> Vec<f32> {
     let mut ranges = vec![0.0f32; STEPS];
-    LaserSpec { beams: STEPS, ..laser }.scan(caster, pose, &mut ranges);
-    ranges.iter().map(|&r| step_value(r, laser.max_range)).collect()
+    LaserSpec { beams: STEPS, ..LaserSpec::UTM30LX }.scan(caster, pose, &mut ranges);
+    ranges
+}
+
+/// The step distances of the ranges (m) of all steps.
+pub fn distances_of_steps(ranges: &[f32]) -> Vec<u32> {
+    let max_range = LaserSpec::UTM30LX.max_range;
+    ranges.iter().map(|&r| step_value(r, max_range)).collect()
 }
 
 /// The step distances of a scan of ROS beams (metres): beam k is step k, the last step reads

@@ -4,7 +4,7 @@
 //! (`sil::kobuki`, `sil::hokuyo`); only the clock differs: the wall clock, read every
 //! [`TICK`], or a clock someone else keeps ([`Pace::External`]: the HIL's image's uptime).
 
-use super::hokuyo::VirtualHokuyo;
+use super::hokuyo::{STEPS, VirtualHokuyo, distances_of_steps, step_ranges};
 use super::kobuki::VirtualKobuki;
 use super::link::{Faults, Link, LinkStats};
 use super::pty::PtyPair;
@@ -47,8 +47,8 @@ pub struct RobotLog {
     pub overrun_bytes: usize,
 }
 
-/// The robot as it is now, for a harness that judges an episode while it runs.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The robot as it is now, for a harness that judges (or records) an episode while it runs.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Live {
     /// The pose, map frame.
     pub pose: Pose,
@@ -56,6 +56,21 @@ pub struct Live {
     pub crashed: bool,
     /// Base control commands received so far.
     pub commands: usize,
+    /// The base control in force (speed mm/s, radius mm).
+    pub command: (i16, i16),
+    /// Scans the laser has sent.
+    pub scans: usize,
+    /// The last of them, before any fault of the line.
+    pub scan: Option<LiveScan>,
+}
+
+/// A scan as the virtual laser cast it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveScan {
+    /// The 1080 ranges of the policy's beams (steps 0-1079), m; infinite for no return.
+    pub ranges: Arc<[f32]>,
+    /// The pose it was cast from, map frame.
+    pub pose: Pose,
 }
 
 /// Which devices answer.
@@ -141,7 +156,7 @@ impl VirtualRobot {
 
     /// The robot now.
     pub fn live(&self) -> Live {
-        *self.live.lock().unwrap_or_else(PoisonError::into_inner)
+        self.live.lock().unwrap_or_else(PoisonError::into_inner).clone()
     }
 
     /// Whether the thread has ended (only on a pty failure before [`stop`](Self::stop)).
@@ -221,6 +236,7 @@ fn run(
     let (mut base_link, mut laser_link) = (link(0), link(1));
     let mut faulty = Vec::new();
     let mut buffer = Vec::new();
+    let (mut scans, mut last_scan) = (0, None);
     let started = Instant::now();
     let mut ticks = 0u32;
     loop {
@@ -251,7 +267,13 @@ fn run(
         log.laser_input.extend_from_slice(&buffer);
         if devices.laser {
             laser.receive(&buffer, now_ms);
-            laser.advance(now_ms, caster, base.pose);
+            laser.advance_with(now_ms, || {
+                let ranges = step_ranges(caster, base.pose);
+                scans += 1;
+                let beams = Arc::from(ranges.get(..STEPS - 1).unwrap_or(&ranges));
+                last_scan = Some(LiveScan { ranges: beams, pose: base.pose });
+                distances_of_steps(&ranges)
+            });
             log.scan_bytes += laser.output.len();
             faulty.clear();
             laser_link.send(&laser.output, now_ms);
@@ -259,8 +281,14 @@ fn run(
             log.overrun_bytes += send(laser_pty, &faulty, &options.pace)?;
             laser.output.clear();
         }
-        *live.lock().unwrap_or_else(PoisonError::into_inner) =
-            Live { pose: base.pose, crashed: base.crashed, commands: log.commands.len() };
+        *live.lock().unwrap_or_else(PoisonError::into_inner) = Live {
+            pose: base.pose,
+            crashed: base.crashed,
+            commands: log.commands.len(),
+            command: base.command,
+            scans,
+            scan: last_scan.clone(),
+        };
         if last_pass {
             break;
         }

@@ -33,7 +33,7 @@ mod stack;
 mod time;
 mod watchdog;
 
-use controller::can::{Boot, Clock, Memory, Message, Status, Timing};
+use controller::can::{Boot, Clock, LayerActions, Memory, Message, Status, Timing};
 use controller::{Controller, FIVE_HZ_INTERVAL, PERIOD_MS, laser_start_every};
 use core::mem::MaybeUninit;
 use cortex_m_rt::{entry, exception};
@@ -126,8 +126,14 @@ fn halt() -> ! {
     cortex_m::interrupt::disable();
     stop_base_now();
     let mut line = [0u8; 32];
-    let status =
-        Status { state: FAULT_STATE, safety: 0, sequence: 0, distance_to_goal_cm: 0, cycle_time_100us: 0 };
+    let status = Status {
+        state: FAULT_STATE,
+        safety: 0,
+        sequence: 0,
+        layers: LayerActions(0),
+        distance_to_goal_cm: 0,
+        cycle_time_100us: 0,
+    };
     let n = host::line(&Message::Status(status), &mut line);
     HOST.write_blocking(line.get(..n).unwrap_or(&[]));
     loop {

@@ -338,3 +338,88 @@ pub async fn run(
     }
     Ok(shared.lock().map(|s| s.refused).unwrap_or_default())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shared() -> Mutex<Shared> {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../weights/default-int8.postcard");
+        let bytes: &'static [u8] = Box::leak(std::fs::read(path).unwrap().into_boxed_slice());
+        Mutex::new(Shared {
+            controller: Controller::new(Policy::from_bytes(bytes).unwrap()),
+            started: Instant::now(),
+            robot_frame: None,
+            goal: None,
+            refused: Refused::default(),
+        })
+    }
+
+    fn odometry(x: f64, y: f64, heading: f64) -> nav_msgs::Odometry {
+        let mut o = nav_msgs::Odometry { child_frame_id: "base_footprint".into(), ..Default::default() };
+        o.pose.pose.position.x = x;
+        o.pose.pose.position.y = y;
+        o.pose.pose.orientation.z = (heading / 2.0).sin();
+        o.pose.pose.orientation.w = (heading / 2.0).cos();
+        o
+    }
+
+    fn goal(frame: &str, x: f64, y: f64) -> geometry_msgs::PoseStamped {
+        let mut g = geometry_msgs::PoseStamped::default();
+        g.header.frame_id = frame.into();
+        (g.pose.position.x, g.pose.position.y, g.pose.orientation.w) = (x, y, 1.0);
+        g
+    }
+
+    #[test]
+    fn goals_in_the_robot_frame_are_turned_into_the_odometry_frame_with_its_pose() {
+        let s = shared();
+        on_odometry(&s, &odometry(1.0, 2.0, std::f64::consts::FRAC_PI_2));
+        // 1 m ahead and 0.5 m to the left of a robot at (1, 2) facing +y: (0.5, 3).
+        on_goal(&s, "odom", &goal("base_footprint", 1.0, 0.5));
+        let g = s.lock().unwrap().goal.unwrap();
+        assert!((g[0] - 0.5).abs() < 1e-5 && (g[1] - 3.0).abs() < 1e-5, "{g:?}");
+        on_goal(&s, "odom", &goal("/odom", 4.0, -1.0));
+        assert_eq!(s.lock().unwrap().goal, Some([4.0, -1.0]));
+        assert_eq!(s.lock().unwrap().refused, Refused::default());
+    }
+
+    #[test]
+    fn non_finite_goals_and_odometry_and_unknown_frames_are_counted_and_change_nothing() {
+        let s = shared();
+        on_odometry(&s, &odometry(1.0, 2.0, 0.0));
+        on_goal(&s, "odom", &goal("odom", 3.0, 2.0));
+        for bad in [goal("odom", f64::NAN, 0.0), goal("odom", 0.0, f64::INFINITY), goal("map", 1.0, 1.0)] {
+            on_goal(&s, "odom", &bad);
+        }
+        for bad in [
+            odometry(f64::NAN, 0.0, 0.0),
+            odometry(0.0, f64::NEG_INFINITY, 0.0),
+            odometry(0.0, 0.0, f64::NAN),
+        ] {
+            on_odometry(&s, &bad);
+        }
+        let s = s.lock().unwrap();
+        assert_eq!(s.refused, Refused { scans: 0, odometry: 3, goals: 3 });
+        assert_eq!(s.goal, Some([3.0, 2.0]));
+        let pose = s.controller.pose();
+        assert_eq!((pose.x, pose.y, pose.heading), (1.0, 2.0, 0.0));
+    }
+
+    #[test]
+    fn a_scan_that_does_not_cover_the_front_is_counted_and_not_used() {
+        let s = shared();
+        let scan = sensor_msgs::LaserScan {
+            angle_min: 0.0,
+            angle_increment: 0.01,
+            range_min: 0.1,
+            range_max: 30.0,
+            ranges: vec![1.0; 100],
+            ..Default::default()
+        };
+        on_scan(&s, &scan);
+        let s = s.lock().unwrap();
+        assert_eq!(s.refused.scans, 1);
+        assert_eq!(s.controller.counters().scans, 0);
+    }
+}

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """A rospy client of `rinav-ros node` driving `rinav-ros virtual-robot` (.ci/ros.sh starts the
-master, both and a `rosbag record`). It sends a goal and checks that the simulated robot
-reaches it without a crash; then sends a far goal, silences the laser while the robot drives
+master, both and a `rosbag record`). It checks that a goal in an unknown frame, a goal with a
+NaN coordinate and an odometry pose at infinity are refused, counted and move nothing; sends a
+goal and checks that the simulated robot reaches it without a crash; then sends a far goal, silences the laser while the robot drives
 and checks that a zero command reaches /cmd_vel within the supervisor's scan limit (400 ms)
 plus one control period (200 ms) of the last scan. Prints one line per check; exits non-zero on
 a failure.
@@ -18,6 +19,7 @@ import time
 
 import rospy
 from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
 
@@ -86,6 +88,24 @@ def main(gx, gy, tx, ty, scan_topic):
     goal(goals, gx, gy, frame="map")
     wait_for(lambda: state["status"]["refused"]["goals"] >= 1, 5, "a goal in frame map refused")
     print("refused: a goal in frame map")
+    # A goal with a coordinate that is not finite, and an odometry pose that is not: refused,
+    # counted, and the robot stays where it is.
+    goal(goals, float("nan"), gy)
+    wait_for(lambda: state["status"]["refused"]["goals"] >= 2, 5, "a goal at x = NaN refused")
+    bad = Odometry()
+    bad.header.frame_id = "odom"
+    bad.pose.pose.position.x = float("inf")
+    bad.pose.pose.orientation.w = 1.0
+    odometry = rospy.Publisher("/odom", Odometry, queue_size=1)
+    wait_for(lambda: odometry.get_num_connections() > 0, 5, "the node subscribed to /odom")
+    odometry.publish(bad)
+    wait_for(lambda: state["status"]["refused"]["odometry"] >= 1, 5, "an odometry pose at x = inf refused")
+    with lock:
+        idle = state["status"]["state"] == "idle" and all(c[1:] == (0.0, 0.0) for c in state["commands"])
+    if not idle:
+        print(f"FAIL: the refused messages moved the robot: status {state['status']}")
+        sys.exit(1)
+    print("refused: a goal at x = NaN and an odometry pose at x = inf; the robot idle, every command zero")
 
     goal(goals, gx, gy)
     def reached():

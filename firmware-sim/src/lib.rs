@@ -17,6 +17,7 @@ pub mod cortex_m;
 pub mod drive;
 pub mod hil;
 pub mod infer;
+pub mod layer_switches;
 pub mod pil;
 pub mod serial;
 pub mod sil;

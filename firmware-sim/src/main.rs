@@ -1,7 +1,7 @@
 //! `firmware-sim`: command-line front end.
 
 use clap::{Parser, Subcommand};
-use controller::layers::LayerConfig;
+use firmware_sim::layer_switches::LayerSwitches;
 use firmware_sim::serial::{KOBUKI_BAUD, Serial};
 use firmware_sim::sil::link::Faults;
 use firmware_sim::sil::realtime::{Devices, OutputFaults, VirtualRobot};
@@ -88,19 +88,8 @@ enum Command {
         /// Exit non-zero when the 99th-percentile cycle compute time exceeds this, ms.
         #[arg(long)]
         budget_ms: Option<f64>,
-        /// Run the controller without its laser safety field (on by default, as in the
-        /// firmware).
-        #[arg(long)]
-        no_safety_field: bool,
-        /// Run the controller without its deadlock escape (on by default, as in the firmware).
-        #[arg(long)]
-        no_escape: bool,
-        /// Run the controller without its detour (on by default, as in the firmware).
-        #[arg(long)]
-        no_detour: bool,
-        /// Run the controller without its rear limit (on by default, as in the firmware).
-        #[arg(long)]
-        no_rear_limit: bool,
+        #[command(flatten)]
+        layers: LayerSwitches,
         /// Record every episode as MCAP (the map, the scan the controller decoded, the base's
         /// true pose, the target, the command before and after the layers, the state).
         #[arg(long, value_name = "FILE.mcap")]
@@ -204,18 +193,8 @@ enum Command {
         /// Give up after this many seconds.
         #[arg(long, default_value_t = 300.0)]
         time_limit: f64,
-        /// Drive without the laser safety field (on by default, as in the firmware).
-        #[arg(long)]
-        no_safety_field: bool,
-        /// Drive without the deadlock escape (on by default, as in the firmware).
-        #[arg(long)]
-        no_escape: bool,
-        /// Drive without the detour (on by default, as in the firmware).
-        #[arg(long)]
-        no_detour: bool,
-        /// Drive without the rear limit (on by default, as in the firmware).
-        #[arg(long)]
-        no_rear_limit: bool,
+        #[command(flatten)]
+        layers: LayerSwitches,
         /// Record the drive as MCAP (every control cycle: the scan, the odometry pose, the
         /// goal, the command before and after the layers, the state; in the odom frame).
         #[arg(long, value_name = "FILE.mcap")]
@@ -478,28 +457,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        Command::Run {
-            policy,
-            maps,
-            episodes,
-            faults,
-            seed,
-            link,
-            budget_ms,
-            no_safety_field,
-            no_escape,
-            no_detour,
-            no_rear_limit,
-            record,
-            json,
-        } => {
+        Command::Run { policy, maps, episodes, faults, seed, link, budget_ms, layers, record, json } => {
             let faults = Faults::parse(&faults)?;
             let file = WeightsFile::read(&policy)?;
             let link = match link {
                 Link::Memory => LinkKind::Memory,
                 Link::Pty => LinkKind::Pty,
             };
-            let layers = layer_config(no_safety_field, no_escape, no_detour, no_rear_limit);
+            let layers = layers.config();
             let config = SilConfig { faults, seed, link, layers };
             let laser = navsim::sim::LaserSpec::UTM30LX;
             let mut recording = record.as_deref().map(|path| Recording::create(path, &laser)).transpose()?;
@@ -634,19 +599,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 return Err("the board image is over its flash or RAM budget".into());
             }
         }
-        Command::Drive {
-            kobuki,
-            laser,
-            policy,
-            goal,
-            time_limit,
-            no_safety_field,
-            no_escape,
-            no_detour,
-            no_rear_limit,
-            record,
-            json,
-        } => {
+        Command::Drive { kobuki, laser, policy, goal, time_limit, layers, record, json } => {
             let file = WeightsFile::read(&policy)?;
             let policy = file.policy()?;
             let laser_spec = navsim::sim::LaserSpec::UTM30LX;
@@ -654,11 +607,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 record.as_deref().map(|path| Recording::on_robot(path, &laser_spec)).transpose()?;
             let time_limit = std::time::Duration::try_from_secs_f64(time_limit)
                 .map_err(|e| format!("--time-limit {time_limit}: {e}"))?;
-            let options = drive::DriveOptions {
-                time_limit,
-                layers: layer_config(no_safety_field, no_escape, no_detour, no_rear_limit),
-                ..drive::DriveOptions::to(goal)
-            };
+            let options =
+                drive::DriveOptions { time_limit, layers: layers.config(), ..drive::DriveOptions::to(goal) };
             let mut kobuki = Serial::open(&kobuki, KOBUKI_BAUD)?;
             let mut laser = Serial::open(&laser, KOBUKI_BAUD)?;
             install_stop_handler()?;
@@ -755,16 +705,5 @@ fn main() -> ExitCode {
             eprintln!("firmware-sim: {e}");
             ExitCode::FAILURE
         }
-    }
-}
-
-/// The controller's layers with the Kobuki's parameters, less those switched off.
-fn layer_config(no_safety_field: bool, no_escape: bool, no_detour: bool, no_rear_limit: bool) -> LayerConfig {
-    let kobuki = LayerConfig::KOBUKI;
-    LayerConfig {
-        safety_field: kobuki.safety_field.filter(|_| !no_safety_field),
-        escape: kobuki.escape.filter(|_| !no_escape),
-        detour: kobuki.detour.filter(|_| !no_detour),
-        rear_limit: kobuki.rear_limit && !no_rear_limit,
     }
 }

@@ -1,8 +1,7 @@
 //! A policy's rollout on a start/target pair, as the evaluation runs it: the deterministic
 //! action (the mean) through `policy-core` exactly as on the robot, optionally through the
-//! firmware controller's layers on the whole scan (its deadlock escape and laser safety
-//! field, which the callers wire in: navsim builds no firmware crate), until the episode
-//! ends. Here, beside the simulator, so that the learning side (`trainer eval`, `trainer
+//! firmware controller's layers on the whole scan ([`run_through_controller`]: its detour,
+//! deadlock escape, laser safety field and rear limit), until the episode ends. Here, beside the simulator, so that the learning side (`trainer eval`, `trainer
 //! study`) and the firmware harness (`firmware-sim hil`) score episodes with one loop.
 
 use crate::maps::episodes::EpisodeTrace;
@@ -12,6 +11,7 @@ use crate::sim::LaserSpec;
 use crate::sim::env::{Env, Outcome};
 use crate::sim::robot::Pose;
 use crate::sim::world::World;
+use controller::layers::{Layered, Layers};
 use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
 
@@ -126,6 +126,37 @@ pub fn run_policy(
                 recording.end(env.scan(), pose, target, outcome);
             }
             return EpisodeRun { outcome, poses, commands, interventions, escapes, detours, reverse_limits };
+        }
+    }
+}
+
+/// [`run_policy`] through the controller's `layers` when given, started afresh for the
+/// episode (so every episode is deterministic on its own), into `recording` when given: the
+/// loop `trainer eval` and the HIL's reference score the deployed controller with.
+pub fn run_through_controller(
+    policy: &Policy<'_>,
+    env: &mut Env,
+    pair: Pair,
+    layers: Option<&Layers>,
+    recording: Option<&mut Recording>,
+) -> EpisodeRun {
+    let Some(layers) = layers else { return run_policy(policy, env, pair, None, recording) };
+    let mut layers = layers.clone();
+    layers.reset();
+    let mut send =
+        |scan: &[f32], target: [f32; 2], v, omega| Sent::from(layers.apply(scan, target, v, omega));
+    run_policy(policy, env, pair, Some(&mut send), recording)
+}
+
+impl From<Layered> for Sent {
+    fn from(layered: Layered) -> Self {
+        Sent {
+            v: layered.v,
+            omega: layered.omega,
+            limited: layered.limited(),
+            escaped: layered.escaping,
+            detoured: layered.detouring,
+            reverse_limited: layered.reverse_limited,
         }
     }
 }

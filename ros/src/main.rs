@@ -1,7 +1,7 @@
 //! `rinav-ros`: the firmware's controller as a ROS 1 node, and a virtual robot for it.
 
 use clap::{Parser, Subcommand};
-use controller::layers::LayerConfig;
+use firmware_sim::layer_switches::LayerSwitches;
 use rinav_ros::node::{self, NodeConfig};
 use rinav_ros::params::{ParamError, Params};
 use rinav_ros::virtual_robot;
@@ -58,19 +58,10 @@ enum Command {
         /// [default: odom]
         #[arg(long)]
         frame: Option<String>,
-        /// Run the controller without its laser safety field (on by default, as in the
-        /// firmware).
-        #[arg(long)]
-        no_safety_field: bool,
-        /// Without its deadlock escape.
-        #[arg(long)]
-        no_escape: bool,
-        /// Without its detour.
-        #[arg(long)]
-        no_detour: bool,
-        /// Without its rear limit.
-        #[arg(long)]
-        no_rear_limit: bool,
+        /// A switch turns its layer off, as the parameter `~safety_field: false` (and the like)
+        /// does.
+        #[command(flatten)]
+        layers: LayerSwitches,
         /// Record the run as MCAP (docs/recording.md), in the odometry frame.
         #[arg(long, value_name = "FILE.mcap")]
         record: Option<PathBuf>,
@@ -119,10 +110,7 @@ async fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             cmd_vel_topic,
             status_topic,
             frame,
-            no_safety_field,
-            no_escape,
-            no_detour,
-            no_rear_limit,
+            layers,
             record,
         } => {
             let bytes = std::fs::read(&policy).map_err(|e| format!("{}: {e}", policy.display()))?;
@@ -139,6 +127,16 @@ async fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         None => params.string(key).await?.unwrap_or_else(|| default.to_string()),
                     })
                 };
+            // A layer is off when its switch says so or its parameter is false.
+            let off = async |switch: bool, key: &str| -> Result<bool, ParamError> {
+                Ok(switch || params.boolean(key).await? == Some(false))
+            };
+            let switches = LayerSwitches {
+                no_safety_field: off(layers.no_safety_field, "safety_field").await?,
+                no_escape: off(layers.no_escape, "escape").await?,
+                no_detour: off(layers.no_detour, "detour").await?,
+                no_rear_limit: off(layers.no_rear_limit, "rear_limit").await?,
+            };
             let config = NodeConfig {
                 scan_topic: topic(scan_topic, "scan_topic", "/scan").await?,
                 odom_topic: topic(odom_topic, "odom_topic", "/odom").await?,
@@ -146,28 +144,11 @@ async fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 cmd_vel_topic: topic(cmd_vel_topic, "cmd_vel_topic", "/cmd_vel").await?,
                 status_topic: topic(status_topic, "status_topic", "/rinav/status").await?,
                 frame: topic(frame, "frame", "odom").await?,
-                layers: LayerConfig::KOBUKI,
+                layers: switches.config(),
                 master_uri,
                 name,
                 record,
             };
-            // A layer is off when its flag says so or its parameter is false.
-            let off = async |flag: bool, key: &str| -> Result<bool, ParamError> {
-                Ok(flag || params.boolean(key).await? == Some(false))
-            };
-            let mut config = config;
-            if off(no_safety_field, "safety_field").await? {
-                config.layers.safety_field = None;
-            }
-            if off(no_escape, "escape").await? {
-                config.layers.escape = None;
-            }
-            if off(no_detour, "detour").await? {
-                config.layers.detour = None;
-            }
-            if off(no_rear_limit, "rear_limit").await? {
-                config.layers.rear_limit = false;
-            }
             let refused = node::run(policy, config, ctrl_c()).await?;
             eprintln!(
                 "rinav-ros: stopped; refused {} scans, {} odometry messages, {} goals",

@@ -86,7 +86,7 @@ fn run(policy: &Policy<'_>, world: &World, pair: Pair, config: LayerConfig) -> n
     let episode = EpisodeConfig::evaluation();
     let layers = trainer::eval::layers_for(&episode.laser, config).unwrap();
     let mut env = Env::new(Arc::new(vec![world.clone()]), episode, 0);
-    trainer::eval::run_through_controller(policy, &mut env, pair, layers.as_ref(), None)
+    navsim::rollout::run_through_controller(policy, &mut env, pair, layers.as_ref(), None)
 }
 
 #[test]

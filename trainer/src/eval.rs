@@ -13,7 +13,7 @@ use controller::layers::{LayerConfig, Layers, LayersError};
 use controller::safety::SafetyConfig;
 use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
-use navsim::rollout::{EpisodeRun, Recording, Sent, run_policy};
+use navsim::rollout::{EpisodeRun, Recording, run_through_controller};
 use navsim::sim::LaserSpec;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::robot::PERIOD;
@@ -168,32 +168,6 @@ pub fn layers_for(laser: &LaserSpec, config: LayerConfig) -> Result<Option<Layer
         ..config
     })
     .map(Some)
-}
-
-/// [`run_policy`] through the controller's `layers` when given, started afresh for the
-/// episode (so every episode is deterministic on its own), into `recording` when given.
-pub fn run_through_controller(
-    policy: &Policy<'_>,
-    env: &mut Env,
-    pair: Pair,
-    layers: Option<&Layers>,
-    recording: Option<&mut Recording>,
-) -> EpisodeRun {
-    let Some(layers) = layers else { return run_policy(policy, env, pair, None, recording) };
-    let mut layers = layers.clone();
-    layers.reset();
-    let mut send = |scan: &[f32], target: [f32; 2], v, omega| {
-        let layered = layers.apply(scan, target, v, omega);
-        Sent {
-            v: layered.v,
-            omega: layered.omega,
-            limited: layered.limited(),
-            escaped: layered.escaping,
-            detoured: layered.detouring,
-            reverse_limited: layered.reverse_limited,
-        }
-    };
-    run_policy(policy, env, pair, Some(&mut send), recording)
 }
 
 /// Evaluates `driver` on `pairs` of `world` (with the expert on each pair for the ratios),

@@ -192,18 +192,7 @@ fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
     let mut layers = Layers::kobuki();
     layers.set_safety_field(Some(field));
     let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    let mut send = |scan: &[f32], target: [f32; 2], v, omega| {
-        let layered = layers.apply(scan, target, v, omega);
-        Sent {
-            v: layered.v,
-            omega: layered.omega,
-            limited: layered.limited(),
-            escaped: layered.escaping,
-            detoured: layered.detouring,
-            reverse_limited: layered.reverse_limited,
-        }
-    };
-    navsim::rollout::run_policy(policy, &mut env, pair, Some(&mut send), None).outcome
+    navsim::rollout::run_through_controller(policy, &mut env, pair, Some(&layers), None).outcome
 }
 
 /// One finished episode, for a progress display: its number, how many there are, the map,

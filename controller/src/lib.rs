@@ -51,8 +51,9 @@ use supervisor::{Hazards, Stops, Supervisor};
 pub use policy_core::robot::PERIOD_MS;
 /// Distance to the goal below which the robot stops, m: the training success radius.
 const GOAL_TOLERANCE_M: f32 = robot::GOAL_TOLERANCE as f32;
-/// Beams the policy reads.
-const BEAMS: usize = scip::BEAMS;
+/// Beams the policy reads: the robot's laser, whose SCIP steps the driver decodes.
+const BEAMS: usize = robot::laser::BEAMS;
+const _: () = assert!(scip::BEAMS == BEAMS, "the SCIP driver's beams are the robot's laser's");
 
 /// Where the controller stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -24,6 +24,13 @@
 //! rear limit (`crate::layers`): no reversing at all.
 
 use policy_core::obs::HOKUYO_ERROR_CODE_LIMIT_M;
+use policy_core::robot;
+
+/// Added to the footprint's radius in [`SafetyConfig::KOBUKI`], m: the Kobuki's bumper gives
+/// a few millimetres before it reports contact, and odometry and the scan's timing place the
+/// returns to within a few centimetres, so the field keeps 2.9 cm more than the 0.178 m the
+/// simulator collides with (0.207 m in all).
+pub const FOOTPRINT_CLEARANCE: f32 = 0.029;
 
 /// The field's parameters; [`SafetyConfig::KOBUKI`] for a TurtleBot2 with a UTM-30LX.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,21 +54,20 @@ pub struct SafetyConfig {
 }
 
 impl SafetyConfig {
-    /// A Kobuki with a UTM-30LX 0.13 m ahead of its centre (the seed's TurtleBot,
-    /// docs/seed-code-facts.md): the 0.354 m footprint (radius 0.177 m,
-    /// docs/kobuki-protocol.md) plus 0.03 m, a 0.05 m margin, the reference driver's braking
+    /// A Kobuki with a UTM-30LX ([`robot::laser`]: 0.13 m ahead of its centre, beam 0 at
+    /// -135 deg every 0.25 deg): the footprint ([`robot::RADIUS`], 0.178 m) widened by
+    /// [`FOOTPRINT_CLEARANCE`] to 0.207 m, a 0.05 m margin, the reference driver's braking
     /// ramp of 0.6 m/s^2 (its acceleration limiter slowing down, docs/kobuki-protocol.md),
     /// 0.25 s to react (one 0.2 s control period, and the scan's age: 25 ms at 40 Hz, rounded
-    /// up), beam 0 at -135 deg every 0.25 deg (SCIP 2.0 UTM-30LX steps, docs/scip2.md), and a
-    /// stop when more than a tenth of the beams are invalid.
+    /// up), and a stop when more than a tenth of the beams are invalid.
     pub const KOBUKI: SafetyConfig = SafetyConfig {
-        radius: 0.207,
-        laser_offset: 0.13,
+        radius: robot::RADIUS as f32 + FOOTPRINT_CLEARANCE,
+        laser_offset: robot::laser::OFFSET as f32,
         margin: 0.05,
         deceleration: 0.6,
         reaction_time: 0.25,
-        first_beam: -3.0 * core::f32::consts::FRAC_PI_4,
-        increment: core::f32::consts::PI / 720.0,
+        first_beam: robot::laser::ANGLE_MIN as f32,
+        increment: robot::laser::ANGLE_INCREMENT as f32,
         max_invalid_share: 0.1,
     };
 

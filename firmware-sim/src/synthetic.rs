@@ -3,21 +3,22 @@
 //! them analytically in f64. These are the "realistic observations" on which the int8 path is
 //! judged until the simulator can record real episodes.
 
+use policy_core::robot::laser;
 use policy_core::{Action, Target};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
 
 /// Beams of the UTM-30LX in ROS order.
-pub const BEAMS: usize = 1080;
+pub const BEAMS: usize = laser::BEAMS;
 /// Angle of beam 0, radians (-135 deg).
-const ANGLE_MIN: f64 = -135.0 * PI / 180.0;
+const ANGLE_MIN: f64 = laser::ANGLE_MIN;
 /// Angle between beams, radians (0.25 deg).
-const ANGLE_INCREMENT: f64 = 0.25 * PI / 180.0;
-/// The laser sits 0.13 m ahead of the robot centre (seed `turtlebot.inc`).
-const LASER_OFFSET: f64 = 0.13;
-/// The UTM-30LX guarantees 30 m; a beam that hits nothing reads +inf (REP 117 "no return").
-const RANGE_LIMIT: f64 = 30.0;
+const ANGLE_INCREMENT: f64 = laser::ANGLE_INCREMENT;
+/// The laser sits 0.13 m ahead of the robot centre.
+const LASER_OFFSET: f64 = laser::OFFSET;
+/// Beyond its guaranteed range a beam that hits nothing reads +inf (REP 117 "no return").
+const RANGE_LIMIT: f64 = laser::MAX_RANGE;
 
 /// A line segment in the plane.
 #[derive(Clone, Copy, Debug)]

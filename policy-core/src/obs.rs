@@ -78,7 +78,7 @@ impl ObsConfig {
     /// The paper's configuration: 1080 beams over 270 deg, 36 sectors over the frontal 180 deg,
     /// r_max = target cap = 10 m (seed `options.py`, `base_environment.py`).
     pub const PAPER: ObsConfig = ObsConfig {
-        scan_beams: 1080,
+        scan_beams: crate::robot::laser::BEAMS as u16,
         scan_fov_deg: 270,
         pooled_fov_deg: 180,
         sectors: 36,

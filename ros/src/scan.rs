@@ -18,13 +18,14 @@
 //! refused with an error naming what it covers.
 
 use policy_core::obs::{RangeClass, classify_range};
+use policy_core::robot::laser;
 
 /// Beams of the layout the controller reads.
-pub const BEAMS: usize = 1080;
+pub const BEAMS: usize = laser::BEAMS;
 /// Angle of beam 0, rad: -135 deg.
-pub const ANGLE_MIN: f32 = -0.75 * core::f32::consts::PI;
+pub const ANGLE_MIN: f32 = laser::ANGLE_MIN as f32;
 /// Angle between beams, rad: 0.25 deg.
-pub const ANGLE_INCREMENT: f32 = core::f32::consts::PI / 720.0;
+pub const ANGLE_INCREMENT: f32 = laser::ANGLE_INCREMENT as f32;
 /// The beams the policy pools: the frontal 180 deg (`policy_core::obs`, beams 180..899).
 const FRONTAL: core::ops::Range<usize> = 180..900;
 

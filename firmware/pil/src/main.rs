@@ -34,7 +34,7 @@ static WEIGHTS: &[u8] = include_bytes!(env!("PIL_WEIGHTS"));
 static INPUTS: &[u8] = include_bytes!(env!("PIL_INPUTS"));
 static CYCLES: &[u8] = include_bytes!(env!("PIL_CYCLES"));
 
-const BEAMS: usize = 1080;
+const BEAMS: usize = policy_core::robot::laser::BEAMS;
 /// One sample: 1080 ranges, the target (x, y) and the previous command (v, omega), f32 each
 /// (`firmware-sim/src/pil.rs`, `encode_inputs`).
 const SAMPLE_BYTES: usize = 4 * (BEAMS + 4);

@@ -13,13 +13,14 @@
 //! the same loop ([`RayCaster::cast_lanes`]) so that their dependent loads overlap. In open space the cost grows
 //! with the logarithm of the free distance rather than linearly, as in range_libc's ray
 //! marching, but without its approximation. The other methods, and why this one was chosen
-//! over them, are in the README: plain Bresenham/DDA costs one step per cell (200 steps for a
+//! over them, are in docs/simulator.md: plain Bresenham/DDA costs one step per cell (200 steps for a
 //! 10 m beam at 0.05 m), and range_libc's CDDT or giant lookup tables need memory per map and
 //! angle and lose exactness.
 
 use super::distance::DistanceField;
 use super::grid::Grid;
 use policy_core::obs::{HOKUYO_ERROR_CODE_LIMIT_M, PoolingPlan};
+use policy_core::robot::laser;
 use std::ops::Range;
 
 /// Extra distance added after reaching a cell boundary, so that the next lookup falls in the
@@ -238,21 +239,21 @@ pub struct LaserSpec {
 impl LaserSpec {
     /// The UTM-30LX in ROS order: 1080 beams, -135 deg to +134.75 deg, 0.13 m ahead, 30 m.
     pub const UTM30LX: LaserSpec = LaserSpec {
-        beams: 1080,
-        angle_min: -135.0 * std::f64::consts::PI / 180.0,
-        angle_increment: 0.25 * std::f64::consts::PI / 180.0,
-        forward_offset: 0.13,
-        max_range: 30.0,
+        beams: laser::BEAMS,
+        angle_min: laser::ANGLE_MIN,
+        angle_increment: laser::ANGLE_INCREMENT,
+        forward_offset: laser::OFFSET,
+        max_range: laser::MAX_RANGE,
     };
 
     /// The seed's simulated laser as Stage 4.1.1 traces it (seed `maps/stage/turtlebot/hokuyo.inc`:
     /// `fov 270.0`, `samples 1080`, `range [0.0 60.0]`; Stage's `model_ranger.cc` puts the
     /// first and last beams at -fov/2 and +fov/2, so beams are 270/1079 deg apart, not 0.25).
     pub const STAGE_SEED: LaserSpec = LaserSpec {
-        beams: 1080,
-        angle_min: -135.0 * std::f64::consts::PI / 180.0,
+        beams: laser::BEAMS,
+        angle_min: laser::ANGLE_MIN,
         angle_increment: 270.0 / 1079.0 * std::f64::consts::PI / 180.0,
-        forward_offset: 0.13,
+        forward_offset: laser::OFFSET,
         max_range: 60.0,
     };
 

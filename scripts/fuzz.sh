@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fuzz every target in fuzz/ for SECONDS (default 600) each, one after the other, and print a
-# Markdown table of executions, coverage and crashes (the README's fuzz table is its output).
+# Markdown table of executions, coverage and crashes (docs/tools.md's fuzz table is its output).
 #
 #   scripts/fuzz.sh [SECONDS] [TARGET...]
 #

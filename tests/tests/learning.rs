@@ -106,7 +106,8 @@ fn il_then_cpo_runs_and_a_resumed_run_equals_an_uninterrupted_one() {
     assert_eq!(rows, rows_without_timing(&killed));
     assert_eq!(rows, rows_without_timing(&stopped));
     assert_eq!(rows.len(), 4);
-    // The columns the README documents, in order (the last two, timing, are cut off).
+    // The columns of `metrics.csv` (`trainer::rl::run`), in order (the last two, timing, are
+    // cut off).
     let documented = "iteration,episodes,steps,success_rate,crash_rate,episode_length,return,\
         discounted_return,discounted_cost,kl,entropy,cpo_case,line_search_fraction,value_explained_variance";
     assert_eq!(rows[0], documented);

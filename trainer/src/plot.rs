@@ -514,7 +514,7 @@ mod tests {
     #[test]
     fn reads_a_report_trainer_eval_wrote() {
         // A file `trainer eval --json` wrote for the paper recipe's int8 export
-        // (weights/MANIFEST.md), with the numbers the README quotes from it.
+        // (weights/MANIFEST.md), with the numbers docs/learning.md quotes from it.
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/eval-int8.json");
         let file: EvalReport = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
         assert_eq!((file.overall.episodes, file.overall.success, file.overall.crash), (200, 0.87, 0.04));

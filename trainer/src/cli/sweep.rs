@@ -99,7 +99,7 @@ pub struct PlanArgs {
 }
 
 /// Seconds per RL iteration of 60,000 steps measured on the 2-core development machine
-/// (README, "Speed"), with margin: the default time limit is this times the iterations, plus
+/// (docs/cluster.md, "Resources per task"), with margin: the default time limit is this times the iterations, plus
 /// 30 minutes for demonstrations and behaviour cloning.
 const SECONDS_PER_ITERATION: f64 = 15.0;
 

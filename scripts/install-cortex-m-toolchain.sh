@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Installs, without touching the system, what the processor-in-the-loop stage needs:
 # Debian's rustc-web/cargo-web (a rustc with its own library source, for -Zbuild-std on
-# thumbv7em-none-eabihf), its LLVM and lld (rust-lld), qemu-system-arm and arm-none-eabi
-# binutils. Everything is fetched with `apt-get download` and unpacked with `dpkg -x` into
-# $CORTEX_M_HOME (default ~/.cache/rinav/cortex-m); nothing is installed system-wide
+# thumbv7em-none-eabihf) and its clippy, its LLVM and lld (rust-lld), qemu-system-arm and
+# arm-none-eabi binutils. Everything is fetched with `apt-get download` and unpacked with
+# `dpkg -x` into $CORTEX_M_HOME (default ~/.cache/rinav/cortex-m); nothing is installed system-wide
 # (installing qemu-system-arm would remove this machine's qemu-utils from backports).
 #
 # Package versions are found from the apt lists at run time, not hard-coded. The script is
@@ -36,7 +36,7 @@ RUSTV=$(field libstd-rust-web-dev Depends | grep -o 'libstd-rust-web-[0-9.]*[0-9
 LLVMV=$( (depends rust-web-llvm | grep -o '^llvm-[0-9]*' || true) | head -1 | sed 's/llvm-//')
 [ -n "$LLVMV" ] || { echo "error: cannot tell which LLVM rust-web-llvm uses" >&2; exit 1; }
 LLD=lld-$LLVMV
-ROOTS="rustc-web cargo-web libstd-rust-web-$RUSTV libstd-rust-web-dev rust-web-src rust-web-llvm libllvm$LLVMV $LLD qemu-system-arm binutils-arm-none-eabi"
+ROOTS="rustc-web cargo-web rust-web-clippy libstd-rust-web-$RUSTV libstd-rust-web-dev rust-web-src rust-web-llvm libllvm$LLVMV $LLD qemu-system-arm binutils-arm-none-eabi"
 
 # The stamp records the root packages at the versions apt would install now: when it matches,
 # the unpacked toolchain is current and nothing needs fetching.
@@ -83,8 +83,9 @@ LD_LIBRARY_PATH=$LIBS exec $ROOT/usr/bin/qemu-system-arm "\$@"
 WRAP
 cat > "$HOME_DIR/bin/deb-cargo" <<WRAP
 #!/bin/sh
-# Debian's cargo and rustc (own sysroot and core source, for -Zbuild-std), linking with rust-lld.
-export LD_LIBRARY_PATH=$LIBS RUSTC=$ROOT/usr/bin/rustc RUSTDOC=$ROOT/usr/bin/rustdoc RUSTC_BOOTSTRAP=1
+# Debian's cargo, rustc and clippy (own sysroot and core source, for -Zbuild-std), linking
+# with rust-lld; its bin first on PATH, so that \`deb-cargo clippy\` finds Debian's cargo-clippy.
+export PATH=$ROOT/usr/bin:\$PATH LD_LIBRARY_PATH=$LIBS RUSTC=$ROOT/usr/bin/rustc RUSTDOC=$ROOT/usr/bin/rustdoc RUSTC_BOOTSTRAP=1
 export CARGO_TARGET_THUMBV7EM_NONE_EABIHF_LINKER=$ROOT/usr/bin/rust-lld
 exec $ROOT/usr/bin/cargo "\$@"
 WRAP

@@ -120,7 +120,7 @@ fn main() -> ! {
         Err(e) => {
             hprintln!("error weights {}", e);
             debug::exit(debug::EXIT_FAILURE);
-            loop {}
+            halt()
         }
     };
     hprintln!("decode {}", ticks_since(start));
@@ -209,5 +209,12 @@ fn main() -> ! {
     hprintln!("stack {}", stack_used(painted, stack_top));
     hprintln!("done");
     debug::exit(debug::EXIT_SUCCESS);
-    loop {}
+    halt()
+}
+
+/// Where the image rests once QEMU has been told to exit (it never returns from there).
+fn halt() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
 }

@@ -27,7 +27,11 @@ fn input(k: usize) -> u8 {
 
 #[entry]
 fn main() -> ! {
-    let Ok(policy) = Policy::from_bytes(WEIGHTS) else { loop {} };
+    let Ok(policy) = Policy::from_bytes(WEIGHTS) else {
+        loop {
+            cortex_m::asm::wfi();
+        }
+    };
     // SAFETY: the only reference to CONTROLLER, taken once, in the single thread.
     let controller = unsafe { &mut *core::ptr::addr_of_mut!(CONTROLLER) }.write(Controller::new(policy));
     let mut chunk = [0u8; 64];
@@ -49,7 +53,7 @@ fn main() -> ! {
             1 => controller.on_laser_bytes(bytes, now),
             2 => {
                 let goal = [f32::from(input(67)) - 128.0, f32::from(input(68)) - 128.0];
-                controller.set_goal(if input(69) % 2 == 0 { Some(goal) } else { None });
+                controller.set_goal(if input(69).is_multiple_of(2) { Some(goal) } else { None });
             }
             _ => {
                 if let Some(cycle) = controller.tick(now) {

@@ -13,13 +13,14 @@
 //!   and checkpoint files;
 //! - [`weights`]: the postcard weights file (header, layers, CRC-32), decoded zero-copy from
 //!   flash, every defect reported as a distinct [`weights::DecodeError`];
-//! - [`mlp`]: the f32 forward pass over static buffers sized at compile time ([`mlp::Workspace`]);
-//! - [`quant`]: the int8 path (per-channel symmetric weights, int32 accumulators, fixed-point
-//!   requantisation as in TFLite Micro / CMSIS-NN, tanh by an interpolated table) and the
-//!   quantiser that produces it;
+//! - [`quant`]: the int8 arithmetic (per-channel symmetric weights, int32 accumulators,
+//!   fixed-point requantisation as in TFLite Micro / CMSIS-NN, tanh by an interpolated table,
+//!   the Cortex-M4 dot-product kernel) and the quantiser that produces int8 layers;
+//! - [`mlp`]: the f32 and int8 forward passes of a decoded model over static buffers sized at
+//!   compile time ([`mlp::Workspace`]);
 //! - [`policy`]: a decoded model plus its observation config: scan and target in, (v, omega) out;
-//! - [`robot`]: the Kobuki's footprint, speed limits, control period and goal tolerance, the
-//!   one source the simulator and the controller share.
+//! - [`robot`]: the Kobuki's footprint, speed limits, control period and goal tolerance, and
+//!   its laser's geometry, the one source the simulator and the controller share.
 //!
 //! The device drivers and the control loop are crates of their own, so that the runtime
 //! builds without them: `kobuki-protocol` (the base's serial protocol), `scip2` (the laser's

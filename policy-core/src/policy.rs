@@ -1,9 +1,8 @@
 //! A decoded model with its observation pipeline: scan and target in, (v, omega) out.
 
 pub use crate::action::Action;
-use crate::mlp::{InferError, Workspace, check_input, forward_f32};
+use crate::mlp::{InferError, Workspace, check_input, forward_f32, forward_int8};
 use crate::obs::{ObsError, ObsReport, Target, observe};
-use crate::quant::forward_int8;
 use crate::weights::{DecodeError, Model, NumericKind};
 
 /// Why [`Policy::step`] produced no action.

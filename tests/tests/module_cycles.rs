@@ -1,5 +1,6 @@
-//! No two modules of a crate import each other (README, "Architecture"): read from the `use`
-//! lines and `crate::`/`super::` paths of every source file, comments left out.
+//! No modules of a crate import each other in a cycle (README, "Architecture"), each module
+//! taken with its sub-modules: read from the `use` lines and `crate::`/`super::` paths of
+//! every source file, comments left out.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -35,8 +36,18 @@ fn module_of(src: &Path, file: &Path) -> Vec<String> {
 /// The paths a file names, `crate::a::b` and `super::c` with `{...}` groups expanded, each
 /// as its segments (the first is `crate` or `super`).
 fn named_paths(text: &str) -> Vec<Vec<String>> {
-    let code: String =
-        text.lines().filter(|l| !l.trim_start().starts_with("//")).map(|l| format!("{l}\n")).collect();
+    // A unit-test module (`#[cfg(test)] mod ...`, by the crates' convention the file's last
+    // item) may build its cases from any module: it is not part of the library's imports.
+    let lines: Vec<&str> = text.lines().collect();
+    let tests = lines
+        .windows(2)
+        .position(|w| w[0].trim() == "#[cfg(test)]" && w[1].trim_start().starts_with("mod "))
+        .unwrap_or(lines.len());
+    let code: String = lines[..tests]
+        .iter()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let mut out = Vec::new();
     let bytes: Vec<char> = code.chars().collect();
     let mut i = 0;
@@ -105,6 +116,8 @@ fn resolve(modules: &BTreeSet<Vec<String>>, current: &[String], segments: &[Stri
     (1..=rest.len()).rev().map(|k| [base.clone(), rest[..k].to_vec()].concat()).find(|m| modules.contains(m))
 }
 
+/// The cycles among sibling modules, each module with all its sub-modules: `a` imports `b`
+/// when any file in `a`'s tree names anything in `b`'s. Each cycle as its modules, in order.
 fn cycles_of(src: &Path) -> Vec<String> {
     let mut files = Vec::new();
     sources(src, &mut files);
@@ -119,23 +132,57 @@ fn cycles_of(src: &Path) -> Vec<String> {
             if target.starts_with(&current) || current.starts_with(&target) {
                 continue;
             }
-            edges.entry(current.clone()).or_default().insert(target);
+            // The two sibling subtrees the import crosses: below the deepest common ancestor.
+            let common = current.iter().zip(&target).take_while(|(a, b)| a == b).count();
+            edges.entry(current[..=common].to_vec()).or_default().insert(target[..=common].to_vec());
         }
     }
-    let mut cycles = Vec::new();
-    for (a, targets) in &edges {
-        for b in targets {
-            if a < b && edges.get(b).is_some_and(|t| t.contains(a)) {
-                cycles.push(format!("{} <-> {}", a.join("::"), b.join("::")));
+    let mut cycles = BTreeSet::new();
+    for start in edges.keys() {
+        if let Some(path) = path_back(&edges, start) {
+            // One rotation of each cycle: starting from its least module.
+            let least = path.iter().enumerate().min_by_key(|(_, m)| *m).map_or(0, |(k, _)| k);
+            let rotated: Vec<String> =
+                path[least..].iter().chain(&path[..least]).map(|m| m.join("::")).collect();
+            cycles.insert(rotated.join(" -> "));
+        }
+    }
+    cycles.into_iter().collect()
+}
+
+/// A shortest path of imports from `start` back to itself (breadth first), without `start`
+/// repeated at the end.
+fn path_back(
+    edges: &BTreeMap<Vec<String>, BTreeSet<Vec<String>>>,
+    start: &Vec<String>,
+) -> Option<Vec<Vec<String>>> {
+    let mut previous: BTreeMap<&Vec<String>, &Vec<String>> = BTreeMap::new();
+    let mut queue = std::collections::VecDeque::from([start]);
+    while let Some(module) = queue.pop_front() {
+        for next in edges.get(module).into_iter().flatten() {
+            if next == start {
+                let mut path = vec![module.clone()];
+                let mut at = module;
+                while at != start {
+                    at = previous[at];
+                    path.push(at.clone());
+                }
+                path.reverse();
+                return Some(path);
+            }
+            if !previous.contains_key(next) && next != start {
+                previous.insert(next, module);
+                queue.push_back(next);
             }
         }
     }
-    cycles
+    None
 }
 
 #[test]
 fn no_two_modules_of_any_crate_import_each_other() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut found = Vec::new();
     for krate in [
         "policy-core",
         "drivers/kobuki-protocol",
@@ -144,10 +191,14 @@ fn no_two_modules_of_any_crate_import_each_other() {
         "navsim",
         "trainer",
         "firmware-sim",
+        "ros",
     ] {
         let cycles = cycles_of(&root.join(krate).join("src"));
-        assert!(cycles.is_empty(), "{krate}: {cycles:?}");
+        if !cycles.is_empty() {
+            found.push(format!("{krate}: {cycles:?}"));
+        }
     }
+    assert!(found.is_empty(), "{found:#?}");
 }
 
 #[test]
@@ -159,5 +210,20 @@ fn the_reader_finds_a_planted_cycle() {
     std::fs::write(src.join("sim.rs"), "use crate::maps::{load, Map};\n// crate::nothing\n").unwrap();
     std::fs::write(src.join("maps/mod.rs"), "pub mod load;\n").unwrap();
     std::fs::write(src.join("maps/load.rs"), "fn f() { super::super::sim::g() }\n").unwrap();
-    assert_eq!(cycles_of(src), ["maps::load <-> sim"]);
+    assert_eq!(cycles_of(src), ["maps -> sim"]);
+}
+
+#[test]
+fn the_reader_finds_a_cycle_between_modules_that_no_two_files_have() {
+    // sim -> maps::load, maps::render -> sim: no file imports a file that imports it back.
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path();
+    std::fs::create_dir_all(src.join("maps")).unwrap();
+    std::fs::write(src.join("lib.rs"), "pub mod maps;\npub mod sim;\npub mod io;\n").unwrap();
+    std::fs::write(src.join("sim.rs"), "use crate::maps::load::Map;\n").unwrap();
+    std::fs::write(src.join("maps/mod.rs"), "pub mod load;\npub mod render;\n").unwrap();
+    std::fs::write(src.join("maps/load.rs"), "use crate::io::read;\n").unwrap();
+    std::fs::write(src.join("maps/render.rs"), "use crate::sim::Pose;\n").unwrap();
+    std::fs::write(src.join("io.rs"), "").unwrap();
+    assert_eq!(cycles_of(src), ["maps -> sim"]);
 }

@@ -118,6 +118,12 @@ fn plain(row: &[u8], x: &[i8], acc: i32) -> i32 {
     row.iter().zip(x).fold(acc, |acc, (&w, &x)| acc.wrapping_add(i32::from(w as i8) * i32::from(x)))
 }
 
+/// The int8 kernel's sign-extended layer input, word-aligned because the Cortex-M4 kernel
+/// loads it with LDRD, which faults on unaligned addresses.
+#[derive(Clone, Debug)]
+#[repr(C, align(4))]
+pub(crate) struct Lanes<const WIDTH: usize>(pub(crate) [[u8; LANE_BYTES]; WIDTH]);
+
 /// Checks this build's int8 dot kernel (the assembly loop on the Cortex-M4, the plain loop
 /// elsewhere) against the definition of the dot product on `trials` random row pairs of every
 /// length up to 60 (xorshift32 from `seed`); returns how many pairs disagreed. The PIL image
@@ -130,7 +136,7 @@ pub fn kernel_self_test(trials: u32, seed: u32) -> u32 {
         state ^= state << 5;
         state as u8
     };
-    let mut lanes = crate::mlp::Lanes([[0u8; LANE_BYTES]; 64]);
+    let mut lanes = Lanes([[0u8; LANE_BYTES]; 64]);
     let mut mismatches = 0;
     for trial in 0..trials {
         let n = (trial % 61) as usize;
@@ -218,7 +224,7 @@ mod dsp {
     /// counter and branch), after an odd first group. One assembly loop because the
     /// compiler's version, inlined into different callers, was register-allocated
     /// differently in each and sometimes spilled. LDRD needs word alignment: the workspace
-    /// aligns the lanes (`mlp::Lanes`); unaligned lanes (never the case) would give nothing
+    /// aligns the lanes ([`Lanes`]); unaligned lanes (never the case) would give nothing
     /// done here and leave the rows to the caller's plain loop.
     #[inline(always)]
     pub(super) fn whole_groups(row0: &[u8], row1: &[u8], lanes: &[u8]) -> (usize, (i32, i32)) {

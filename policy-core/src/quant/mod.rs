@@ -10,7 +10,7 @@
 //! - requantisation by a Q31 multiplier and a power-of-two shift ([`Requant`], gemmlowp's
 //!   `SaturatingRoundingDoublingHighMul` + `RoundingDivideByPOT`, as TFLite's
 //!   `MultiplyByQuantizedMultiplier`):
-//!   - tanh layers: to Q3.12 in an i16 ([`crate::weights::TANH_INPUT_FRAC_BITS`]), then tanh by
+//!   - tanh layers: to Q3.12 in an i16 ([`TANH_INPUT_FRAC_BITS`]), then tanh by
 //!     a 257-entry Q15 table with linear interpolation ([`tanh`]); hidden outputs are rounded
 //!     to int8 at scale 1/127 ([`hidden_tanh_steps`]), the output layer keeps Q15;
 //!   - ReLU layers: straight to int8 at a calibrated output scale, clamped to [0, 127].
@@ -28,8 +28,16 @@
 /// int8 steps per unit of a hidden tanh layer's output in a weights file of format `version`:
 /// 127 from version 2 on, 128 in version 1 (whose files still run as they were quantised).
 pub const fn hidden_tanh_steps(version: u16) -> i32 {
-    if version < 2 { 128 } else { 127 }
+    if version < 2 { 128 } else { HIDDEN_TANH_STEPS }
 }
+
+/// int8 steps per unit of the hidden tanh outputs of the files this build writes (format
+/// version 2 on: [`hidden_tanh_steps`]).
+pub const HIDDEN_TANH_STEPS: i32 = 127;
+
+/// Fractional bits of the int8 path's tanh input: pre-activations are requantised to Q3.12 in
+/// an `i16`, i.e. to [-8, 8) in steps of 1/4096, where tanh is within 2.3e-7 of +/-1.
+pub const TANH_INPUT_FRAC_BITS: u32 = 12;
 
 /// The scale of a hidden tanh layer's int8 output in a file of format `version`.
 pub fn hidden_tanh_scale(version: u16) -> f32 {
@@ -37,13 +45,11 @@ pub fn hidden_tanh_scale(version: u16) -> f32 {
 }
 
 mod dot;
-mod forward;
 mod quantize;
 pub mod tanh;
 
-pub(crate) use dot::LANE_BYTES;
 pub use dot::kernel_self_test;
-pub(crate) use forward::forward_int8;
+pub(crate) use dot::{LANE_BYTES, Lanes, dot_pair, spread};
 pub use quantize::{Int8LayerBuffers, OutputQuant, QuantError, quantize_input, quantize_layer, weight_scale};
 
 /// A real multiplier M > 0 as `multiplier * 2^(shift - 31)`, `multiplier` in [2^30, 2^31).

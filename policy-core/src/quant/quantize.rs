@@ -3,7 +3,7 @@
 //! caller provides the output arrays) and runs on the host at export time.
 
 use super::Requant;
-use crate::weights::TANH_INPUT_FRAC_BITS;
+use super::{HIDDEN_TANH_STEPS, TANH_INPUT_FRAC_BITS};
 
 /// Largest int8 magnitude used: symmetric quantisation keeps -128 unused (TFLite's rule).
 const Q_MAX: f32 = 127.0;
@@ -28,7 +28,7 @@ impl OutputQuant {
     /// Scale of the layer's quantised output.
     pub fn output_scale(self) -> f32 {
         match self {
-            OutputQuant::HiddenTanh => super::hidden_tanh_scale(crate::weights::FORMAT_VERSION),
+            OutputQuant::HiddenTanh => 1.0 / HIDDEN_TANH_STEPS as f32,
             OutputQuant::OutputTanh => 1.0 / 32768.0,
             OutputQuant::Relu { scale } => scale,
         }

@@ -33,6 +33,8 @@ pub const MAGIC: [u8; 4] = *b"RIPW";
 /// `previous_command` (an option after `target_cap`); version 2 stores the int8 outputs of
 /// hidden tanh layers at scale 1/127, so that tanh's +/-1 is exactly +/-127.
 pub const FORMAT_VERSION: u16 = 3;
+// The int8 export writes hidden tanh outputs at the current version's steps.
+const _: () = assert!(crate::quant::hidden_tanh_steps(FORMAT_VERSION) == crate::quant::HIDDEN_TANH_STEPS);
 
 /// The oldest format version this crate reads. Version 1 differs from 2 in one thing: hidden
 /// tanh layers of int8 files give their output at scale 1/128 (TFLite's tanh output scale),
@@ -45,9 +47,7 @@ pub const MAX_LAYERS: usize = 8;
 /// Number of actions: (v, omega).
 pub const ACTIONS: usize = 2;
 
-/// Fractional bits of the int8 path's tanh input: pre-activations are requantised to Q3.12 in
-/// an `i16`, i.e. to [-8, 8) in steps of 1/4096, where tanh is within 2.3e-7 of +/-1.
-pub const TANH_INPUT_FRAC_BITS: u32 = 12;
+pub use crate::quant::TANH_INPUT_FRAC_BITS;
 
 /// How the network's numbers are stored and computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,9 +1,8 @@
 //! The int8 forward pass.
 
-use super::dot::{LANE_BYTES, dot_pair, spread};
-use super::tanh::tanh_q12_to_q15;
-use super::{Requant, hidden_tanh_steps};
-use crate::mlp::InferError;
+use super::InferError;
+use crate::quant::tanh::tanh_q12_to_q15;
+use crate::quant::{LANE_BYTES, Requant, dot_pair, hidden_tanh_steps, quantize_input, spread};
 use crate::weights::{ACTIONS, Activation, LayerRecord, Model};
 
 /// Requantised tanh layers produce Q3.12 in an i16.
@@ -49,7 +48,7 @@ fn tanh_q15(acc: i32, requant: Requant) -> i32 {
     tanh_q12_to_q15(requant.apply(acc).clamp(Q12_MIN, Q12_MAX))
 }
 
-/// Q15 tanh -> int8 at scale 1/`steps` ([`super::hidden_tanh_steps`]): `round(t * steps /
+/// Q15 tanh -> int8 at scale 1/`steps` ([`crate::quant::hidden_tanh_steps`]): `round(t * steps /
 /// 2^15)`, halves rounded up. |t| <= 2^15, so `t * steps` cannot overflow.
 fn q15_to_int8(t: i32, steps: i32) -> i8 {
     ((t * steps + (1 << 14)) >> 15).clamp(-127, 127) as i8
@@ -70,7 +69,7 @@ pub(crate) fn forward_int8<const WIDTH: usize>(
     let [front, back] = buffers;
     let (mut src, mut dst) = (front, back);
     for (slot, &x) in src.iter_mut().zip(input) {
-        *slot = super::quantize_input(x, header.input_scale);
+        *slot = quantize_input(x, header.input_scale);
     }
     let layers = model.layers();
     let mut width = input.len();

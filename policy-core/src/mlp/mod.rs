@@ -1,11 +1,17 @@
-//! The f32 forward pass and the static buffers both numeric paths run in.
+//! The forward passes, f32 here and int8 in [`int8`] (on the kernels of [`crate::quant`]),
+//! and the static buffers both run in.
 //!
 //! A dense layer is `y_c = act(b_c + sum_i W[c][i] x_i)` with `W` row-major in the weights
 //! file, read in place as little-endian f32. The dot product keeps 8 partial sums so that the
 //! compiler can use SIMD lanes (and the Cortex-M4F can pipeline `vmla.f32`); the summation
 //! order therefore differs from a naive loop, by a few ulp, which the f64 reference tests bound.
 
+mod int8;
+
+pub(crate) use int8::forward_int8;
+
 use crate::obs::MAX_OBSERVATION;
+use crate::quant::{LANE_BYTES, Lanes};
 use crate::weights::{ACTIONS, Activation, Model};
 
 /// Buffers for one inference with layers at most `WIDTH` wide, allocated by the caller
@@ -20,12 +26,6 @@ pub struct Workspace<const WIDTH: usize> {
     pub(crate) lanes: Lanes<WIDTH>,
 }
 
-/// The int8 kernel's sign-extended layer input, word-aligned because the Cortex-M4 kernel
-/// loads it with LDRD, which faults on unaligned addresses.
-#[derive(Clone, Debug)]
-#[repr(C, align(4))]
-pub(crate) struct Lanes<const WIDTH: usize>(pub(crate) [[u8; crate::quant::LANE_BYTES]; WIDTH]);
-
 /// Capacity of [`DefaultWorkspace`]: the paper's widest layer (1000) rounded up.
 pub const DEFAULT_WIDTH: usize = 1024;
 
@@ -39,7 +39,7 @@ impl<const WIDTH: usize> Workspace<WIDTH> {
             observation: [0.0; MAX_OBSERVATION],
             real: [[0.0; WIDTH]; 2],
             quantised: [[0; WIDTH]; 2],
-            lanes: Lanes([[0; crate::quant::LANE_BYTES]; WIDTH]),
+            lanes: Lanes([[0; LANE_BYTES]; WIDTH]),
         }
     }
 

@@ -8,6 +8,7 @@ use firmware_sim::sil::realtime::{Devices, OutputFaults, VirtualRobot};
 use firmware_sim::sil::report;
 use firmware_sim::sil::run::{LinkKind, SilConfig};
 use firmware_sim::{WeightsFile, compare, drive, hil, infer, pil, synthetic, tools, visited};
+use navsim::numbers::parse_numbers;
 use navsim::rollout::Recording;
 use std::io;
 use std::io::Read;
@@ -215,19 +216,6 @@ enum Command {
         #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
         start: Option<[f64; 3]>,
     },
-}
-
-fn parse_numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
-    let values: Vec<f64> = text
-        .split(',')
-        .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
-        .collect::<Result<_, _>>()?;
-    let values: [f64; N] =
-        values.try_into().map_err(|v: Vec<f64>| format!("{N} comma-separated numbers, not {}", v.len()))?;
-    match values.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(format!("{v} is not a finite number")),
-        None => Ok(values),
-    }
 }
 
 fn parse_goal(text: &str) -> Result<[f32; 2], String> {

@@ -14,6 +14,7 @@
 
 pub mod files;
 pub mod maps;
+pub mod numbers;
 pub mod pairs;
 pub mod record;
 pub mod rng;

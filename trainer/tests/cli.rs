@@ -306,3 +306,18 @@ fn the_baseline_is_evaluated_like_a_policy_on_a_users_map_and_pairs() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn zoo_lists_its_recipes_as_json_with_the_papers_names() {
+    let out = trainer(&["zoo", "--list", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let recipes: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let names: Vec<&str> = recipes.as_array().unwrap().iter().map(|r| r["name"].as_str().unwrap()).collect();
+    // Table II of the paper names these models.
+    for paper in ["c1000+CPO", "s10+CPO", "s10+CPO_sparse", "CPO123", "s1000+TRPO_c0.1"] {
+        assert!(names.contains(&paper), "{paper} missing from {names:?}");
+    }
+    let il_only = recipes.as_array().unwrap().iter().find(|r| r["rl"].is_null()).unwrap();
+    assert!(il_only["demos"].is_string(), "{il_only}");
+    assert!(!trainer(&["zoo", "--json"]).status.success(), "--json needs --list");
+}

@@ -3,6 +3,7 @@
 use crate::bench::{bench_learn, bench_sim};
 use crate::rl::config::RlConfig;
 use navsim::maps::resolve_world;
+use navsim::numbers::parse_numbers;
 use navsim::pairs::{EVALUATION_PAIRS, EVALUATION_SEED, building_pairs, generate, to_json_lines};
 use navsim::sim::env::target_in_robot_frame;
 use navsim::sim::raycast::LaserSpec;
@@ -21,18 +22,6 @@ pub struct ScanArgs {
     /// `firmware-sim infer` reads: the target relative to the robot, x forward, y left.
     #[arg(long, value_parser = parse_numbers::<2>, allow_hyphen_values = true)]
     pub target: Option<[f64; 2]>,
-}
-
-/// Parses N comma-separated finite numbers ("X,Y,THETA" for a pose, "X,Y" for a point).
-fn parse_numbers<const N: usize>(text: &str) -> Result<[f64; N], String> {
-    let values: Vec<f64> = text
-        .split(',')
-        .map(|v| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}")))
-        .collect::<Result<_, _>>()?;
-    let count = values.len();
-    let values: [f64; N] =
-        values.try_into().map_err(|_| format!("expected {N} comma-separated numbers, got {count}"))?;
-    if values.iter().all(|v| v.is_finite()) { Ok(values) } else { Err("the numbers must be finite".into()) }
 }
 
 /// Prints `{"scan": [...]}` for the UTM-30LX at the pose, with `"target": [x, y]` in the

@@ -25,6 +25,9 @@ pub struct StudyArgs {
     /// example drawn on its map) and CLASS.jsonl (that episode).
     #[arg(long, short)]
     pub out: PathBuf,
+    /// Print study.json instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs the study and writes its files.
@@ -43,7 +46,8 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         let path = args.out.join(name);
         navsim::files::write_atomically(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))
     };
-    write("study.json", serde_json::to_string_pretty(&result)?.as_bytes())?;
+    let json = serde_json::to_string_pretty(&result)?;
+    write("study.json", json.as_bytes())?;
     let mut md = format!("# Failures of `{}`\n\n", args.driver.name());
     md += &result.table();
     md += "\nClasses: docs in `trainer/src/study.rs`. One example each:\n\n";
@@ -59,7 +63,11 @@ pub fn run(args: &StudyArgs) -> Result<(), Box<dyn std::error::Error>> {
         md += &format!("- {} on `{}`: ![{0}]({0}.png)\n", failure.name(), example.map);
     }
     write("study.md", md.as_bytes())?;
-    println!("{}", result.table());
+    if args.json {
+        println!("{json}");
+    } else {
+        println!("{}", result.table());
+    }
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

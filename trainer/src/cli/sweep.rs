@@ -20,6 +20,9 @@ pub enum SweepCommand {
     Status {
         /// The sweep folder.
         dir: PathBuf,
+        /// Print JSON: one object per task.
+        #[arg(long)]
+        json: bool,
     },
     /// Evaluate every finished task on the fixed pairs of maze and clutter: results.json,
     /// results.md (mean and spread over seeds), curves.png, bars.png in the sweep folder.
@@ -174,7 +177,27 @@ pub fn run(command: &SweepCommand) -> Result<(), Box<dyn std::error::Error>> {
                 args.out.join("sweep.sbatch").display()
             );
         }
-        SweepCommand::Status { dir } => {
+        SweepCommand::Status { dir, json: true } => {
+            let rows: Vec<serde_json::Value> = status(dir)?
+                .iter()
+                .map(|row| {
+                    let reason = match &row.status {
+                        crate::sweep::status::Status::Failed(why) => Some(why.clone()),
+                        _ => None,
+                    };
+                    let standing = match &row.status {
+                        crate::sweep::status::Status::Failed(_) => "failed".to_string(),
+                        other => other.to_string(),
+                    };
+                    serde_json::json!({
+                        "index": row.task.index, "group": row.task.group(), "seed": row.task.seed,
+                        "iteration": row.iteration, "status": standing, "reason": reason,
+                    })
+                })
+                .collect();
+            println!("{}", serde_json::to_string(&rows)?);
+        }
+        SweepCommand::Status { dir, json: false } => {
             // Columns: index, RL iterations in the checkpoint, standing (one word), task; then
             // the reason of a failure.
             for row in status(dir)? {

@@ -14,6 +14,9 @@ pub struct ZooArgs {
     /// List the recipes and the paper's results.
     #[arg(long)]
     pub list: bool,
+    /// With --list: print the recipes as JSON.
+    #[arg(long, requires = "list")]
+    pub json: bool,
     /// Folder of the model: demos.rids, il.postcard, rl/, policy-f32.postcard. An existing
     /// folder is resumed.
     #[arg(long, short, required_unless_present = "list")]
@@ -38,6 +41,27 @@ pub struct ZooArgs {
 
 /// Lists or trains.
 pub fn zoo(args: &ZooArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if args.list && args.json {
+        let recipes: Vec<serde_json::Value> = RECIPES
+            .iter()
+            .map(|r| {
+                let rl = r.rl.map(|s| {
+                    serde_json::json!({
+                        "algorithm": format!("{:?}", s.algorithm), "reward": format!("{:?}", s.reward),
+                        "collision_penalty": s.collision_penalty, "maps": s.maps,
+                        "randomised": !s.domain.is_off(), "end_on_crash": s.end_on_crash,
+                        "cost_limit": s.cost_limit,
+                    })
+                });
+                serde_json::json!({
+                    "name": r.name, "demos": r.demos, "rl": rl,
+                    "architecture": format!("{:?}", r.architecture), "paper": r.paper,
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string(&recipes)?);
+        return Ok(());
+    }
     if args.list {
         println!(
             "{:<20} {:<10} {:<34} {:<6} paper success/timeout/crash %",

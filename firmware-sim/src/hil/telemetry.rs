@@ -121,3 +121,25 @@ impl std::ops::AddAssign for LayerCycles {
         self.reverse_limit += other.reverse_limit;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heartbeats_count_the_layers_that_acted_and_name_the_state() {
+        // Status frames 0x123 as SLCAN lines, written from the mapping's table
+        // (controller/src/can/mod.rs): state, safety, sequence, layer actions, distance
+        // (u16 LE), cycle time (u16 LE). Driving with the safety field and the detour (0b0101),
+        // then with the rear limit alone (0b1000), then a fault heartbeat.
+        let mut t = Telemetry::default();
+        t.push(b"t12380100050564000900\r");
+        t.push(b"t12380100060864000900\r");
+        assert_eq!(t.state_name(), "driving");
+        t.push(b"t1238FF00000000000000\r");
+        assert_eq!(t.state_name(), "fault");
+        assert_eq!((t.heartbeats, t.faults, t.rejected), (3, 1, 0));
+        assert_eq!(t.layer_cycles, LayerCycles { safety_field: 1, escape: 0, detour: 1, reverse_limit: 1 });
+        assert_eq!(Telemetry::default().state_name(), "none");
+    }
+}

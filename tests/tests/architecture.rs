@@ -48,7 +48,9 @@ fn the_runtime_builds_no_driver_and_the_drivers_no_runtime() {
     assert_free_of("policy-core", &["embedded-can", "kobuki-protocol", "scip2", "controller"]);
     assert_free_of("kobuki-protocol", &["policy-core", "scip2", "embedded-can", "serde", "postcard"]);
     assert_free_of("scip2", &["policy-core", "kobuki-protocol", "embedded-can", "libm"]);
-    assert_free_of("navsim", &["nalgebra", "rayon", "plotters", "controller", "embedded-can"]);
+    // navsim drives policies through the controller's layers (`rollout::run_through_controller`),
+    // the controller (and its drivers) above it in the README's table, without its CAN link.
+    assert_free_of("navsim", &["nalgebra", "rayon", "plotters", "gemm", "embedded-can"]);
 }
 
 /// Every public error type of the `no_std` crates is a `core::error::Error` with a sentence

@@ -1,6 +1,5 @@
-//! The frozen configuration layout of a version-1 checkpoint (written until December 2026),
-//! kept only to read them: postcard encodes fields in order without names, so the old layout
-//! must be spelt out. Never change it; a new version gets a layout of its own.
+//! The frozen configuration layout of version-1 checkpoints, kept only to read them: postcard
+//! encodes fields in order without names, so that layout must be spelt out. Never change it; a new version gets a layout of its own.
 
 use crate::architecture::Architecture;
 use crate::rl::config::{Algorithm, Reward, RlConfig};

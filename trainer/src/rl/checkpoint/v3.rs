@@ -1,4 +1,5 @@
-//! The frozen configuration layout of checkpoint versions 2 and 3, kept only to read them. Never change it; a new version gets a layout of its own.
+//! The frozen configuration layout of checkpoint versions 2 and 3, kept only to read them.
+//! Never change it; a new version gets a layout of its own.
 
 use super::v1;
 use crate::rl::config::RlConfig;

@@ -23,8 +23,12 @@ if ! have; then
     fi
 fi
 
-cargo build --release -q -p rinav-ros
-ros="$repo/target/release/rinav-ros"
+# RINAV_ROS: a rinav-ros binary already built (CI passes the test stage's); else a release build.
+ros="${RINAV_ROS:-}"
+if [ -z "$ros" ]; then
+    cargo build --release -q -p rinav-ros
+    ros="$repo/target/release/rinav-ros"
+fi
 work=$(mktemp -d /tmp/rinav-ros.XXXXXX)
 export ROS_MASTER_URI=http://localhost:11411
 export ROS_HOME="$work/ros-home"

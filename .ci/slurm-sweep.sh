@@ -24,8 +24,12 @@ if [ "$(id -u)" != 0 ]; then
     exit 0
 fi
 
-cargo build --release -q -p trainer
-trainer="$repo/target/release/trainer"
+# RINAV_TRAINER: a trainer binary already built (CI passes the test stage's); else a release build.
+trainer="${RINAV_TRAINER:-}"
+if [ -z "$trainer" ]; then
+    cargo build --release -q -p trainer
+    trainer="$repo/target/release/trainer"
+fi
 work=$(mktemp -d /tmp/rinav-slurm.XXXXXX)
 chmod 0755 "$work"
 host=$(hostname -s)

@@ -22,15 +22,13 @@ trainer=target/release/trainer
 for numeric in f32 int8; do
     policy=$f32
     [ $numeric = int8 ] && policy=$int8
-    for layers in "" "-field" "-escape" "-field-escape" "-all"; do
-        flag=()
-        [[ $layers == *field* ]] && flag+=(--safety-field)
-        [[ $layers == *escape* ]] && flag+=(--escape)
-        [[ $layers == -all ]] && flag+=(--all-layers)
-        "$trainer" eval --policy "$policy" --maps maze,clutter --episodes 100 "${flag[@]}" --json \
-            > "$out/eval-$numeric$layers-test.json"
-        "$trainer" eval --policy "$policy" --maps validation --episodes 20 "${flag[@]}" --json \
-            > "$out/eval-$numeric$layers-validation.json"
+    # File suffix, then the --layers value: the network alone, each layer set measured.
+    for pair in ":none" "-field:field" "-escape:escape" "-field-escape:field,escape" "-all:all"; do
+        suffix=${pair%%:*} layers=${pair#*:}
+        "$trainer" eval --policy "$policy" --maps maze,clutter --episodes 100 --layers "$layers" --json \
+            > "$out/eval-$numeric$suffix-test.json"
+        "$trainer" eval --policy "$policy" --maps validation --episodes 20 --layers "$layers" --json \
+            > "$out/eval-$numeric$suffix-validation.json"
     done
 done
 "$trainer" eval --planner move-base --maps maze,clutter --episodes 100 --json > "$out/eval-move-base-test.json"

@@ -5,7 +5,7 @@ Reads with Foxglove's `mcap` package (`.ci/install-mcap-reader.sh` installs it i
 ~/.cache/rinav/mcap-venv), so it is also a reader of the files independent of the Rust writer.
 
 Usage: mcap-episodes.py RUN.mcap > episodes.jsonl
-       trainer maps render --map maze --episodes episodes.jsonl -o run.png
+       trainer maps render --map maze --trajectories episodes.jsonl -o run.png
 """
 import json
 import sys

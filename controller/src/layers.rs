@@ -12,8 +12,12 @@
 //! new space. A crash "reversing into something" cannot happen through these layers.
 //!
 //! [`Controller`](crate::Controller) runs them on the real scan; the simulator's evaluation
-//! (`trainer eval --safety-field --escape`) and the HIL's reference run the same code, so that
+//! (`trainer eval`, whose `--layers` chooses them) and the HIL's reference run the same code, so that
 //! a simulated episode sees exactly what the firmware would send.
+
+pub mod selection;
+
+pub use selection::LayerSelection;
 
 use crate::detour::{Detour, DetourConfig, DetourConfigError};
 use crate::escape::{Escape, EscapeConfig, EscapeConfigError};

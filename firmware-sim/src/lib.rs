@@ -9,15 +9,16 @@
 //!   (hardware-in-the-loop without hardware);
 //! - [`sil`]: the controller against a virtual Kobuki and Hokuyo (software-in-the-loop), in
 //!   simulated time or, on pseudo-terminals, in real time;
-//! - [`serial`] and [`drive`]: the controller against a real TurtleBot2's serial ports.
+//! - [`serial`] and [`drive`]: the controller against a real TurtleBot2's serial ports;
+//! - [`cli`]: the command line, a thin layer over the above.
 
 pub mod can_bridge;
+pub mod cli;
 pub mod compare;
 pub mod cortex_m;
 pub mod drive;
 pub mod hil;
 pub mod infer;
-pub mod layer_switches;
 pub mod pil;
 pub mod serial;
 pub mod sil;

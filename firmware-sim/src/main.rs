@@ -1,17 +1,9 @@
-//! `firmware-sim`: command-line front end. Each subcommand lives in `cli`.
-
-mod cli;
+//! `firmware-sim`: command-line front end; the command line and each subcommand live in
+//! `firmware_sim::cli`.
 
 use clap::Parser;
+use firmware_sim::cli::{self, Cli};
 use std::process::ExitCode;
-
-/// Software-in-the-loop tools around the policy-core firmware.
-#[derive(Parser)]
-#[command(version, about)]
-struct Cli {
-    #[command(subcommand)]
-    command: cli::Command,
-}
 
 fn main() -> ExitCode {
     match cli::run(&Cli::parse().command) {

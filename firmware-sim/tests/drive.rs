@@ -34,7 +34,7 @@ fn goal_in_start_frame(pair: &Pair) -> String {
 
 fn drive(robot: &VirtualRobot, goal: &str, extra: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_firmware-sim"))
-        .args(["drive", "--kobuki", &robot.kobuki_path, "--laser", &robot.laser_path])
+        .args(["drive", "--kobuki-port", &robot.kobuki_path, "--laser-port", &robot.laser_path])
         .args(["--policy", &default_policy(), "--goal", goal, "--json"])
         .args(extra)
         .stdout(Stdio::piped())
@@ -93,7 +93,7 @@ fn drives_the_virtual_turtlebot_to_a_goal_in_the_start_frame_and_stops() {
         }
         *counts.entry(message.channel.topic.clone()).or_default() += 1;
     }
-    let cycles = s["cycles"].as_u64().unwrap();
+    let cycles = s["steps"].as_u64().unwrap();
     for topic in ["/scan", "/pose", "/command/sent", "/controller"] {
         assert_eq!(counts.get(topic), Some(&cycles), "{topic}: {counts:?}, {cycles} cycles");
     }
@@ -136,7 +136,15 @@ fn a_silent_laser_ends_the_drive_with_an_error_naming_its_port_and_the_base_neve
 #[test]
 fn a_missing_port_is_an_error_naming_it() {
     let output = Command::new(env!("CARGO_BIN_EXE_firmware-sim"))
-        .args(["drive", "--kobuki", "/dev/no-such-kobuki", "--laser", "/dev/no-such-laser", "--goal", "1,0"])
+        .args([
+            "drive",
+            "--kobuki-port",
+            "/dev/no-such-kobuki",
+            "--laser-port",
+            "/dev/no-such-laser",
+            "--goal",
+            "1,0",
+        ])
         .args(["--policy", &default_policy()])
         .output()
         .unwrap();
@@ -145,7 +153,7 @@ fn a_missing_port_is_an_error_naming_it() {
     assert!(stderr.contains("/dev/no-such-kobuki"), "{stderr}");
     for bad in ["1", "1,nan", "a,b"] {
         let output = Command::new(env!("CARGO_BIN_EXE_firmware-sim"))
-            .args(["drive", "--kobuki", "/dev/null", "--laser", "/dev/null", "--goal", bad])
+            .args(["drive", "--kobuki-port", "/dev/null", "--laser", "/dev/null", "--goal", bad])
             .output()
             .unwrap();
         assert!(!output.status.success(), "--goal {bad}");

@@ -72,11 +72,16 @@ fn the_image_drives_the_virtual_robot_to_the_goal_within_its_budgets_and_its_run
     .unwrap();
     recording.finish().unwrap();
     check_recording(&path, &report);
-    assert_eq!(report.episodes, 2);
-    assert_eq!(report.eval_success, 1.0, "trainer eval reaches both goals: {report:?}");
+    let (image, simulator) = (&report.evaluation.overall, &report.simulator.overall);
+    assert_eq!(image.episodes, 2);
+    assert_eq!(simulator.success, 1.0, "trainer eval reaches both goals: {report:?}");
     // The image runs on its own clock against devices on it, not in lockstep with the
     // simulator, so an episode can end differently; both failing would be a broken loop.
-    assert!(report.success >= 0.5, "the image reaches neither goal: {report:?}");
+    assert!(image.success >= 0.5, "the image reaches neither goal: {report:?}");
+    // One heartbeat per 200 ms period on the image's clock, and a path driven that the
+    // expert's on the same pairs bounds from below (lambda_d at least about 1).
+    assert!(image.steps > 20, "{} heartbeats after the goal", image.steps);
+    assert!(image.lambda_d.is_none_or(|d| d > 0.9), "lambda_d {:?}", image.lambda_d);
     assert_eq!(
         (report.image_faults, report.watchdog_resets, report.image_exits, report.image_stalls),
         (0, 0, 0, 0)
@@ -177,5 +182,6 @@ fn check_recording(path: &Path, report: &hil::HilReport) {
     let ends = states.iter().filter(|s| ["success", "timeout", "crash"].contains(s)).count();
     assert_eq!(ends, 2);
     let successes = states.iter().filter(|&&s| s == "success").count();
-    assert_eq!(successes as f64, report.success * report.episodes as f64);
+    let overall = &report.evaluation.overall;
+    assert_eq!(successes as f64, overall.success * overall.episodes as f64);
 }

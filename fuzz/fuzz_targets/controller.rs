@@ -8,7 +8,7 @@ use kobuki_protocol::BaseControl;
 use libfuzzer_sys::fuzz_target;
 use policy_core::Policy;
 
-// A 38-8-6-2 int8 network (`trainer export --init he --hidden 8,6 --seed 7 --numeric int8`):
+// A 38-8-6-2 int8 network (`trainer export --untrained he --hidden 8,6 --seed 7 --numeric int8`):
 // the controller logic is what is fuzzed, and a small network keeps each run fast.
 static WEIGHTS: &[u8] = include_bytes!("../weights/tiny-int8.postcard");
 

@@ -4,6 +4,7 @@
 //! deadlock escape, laser safety field and rear limit), until the episode ends. Here, beside the simulator, so that the learning side (`trainer eval`, `trainer
 //! study`) and the firmware harness (`firmware-sim hil`) score episodes with one loop.
 
+use crate::evaluation::{self, LayerCounts};
 use crate::maps::episodes::EpisodeTrace;
 use crate::pairs::Pair;
 use crate::record::{ControllerStatus, Episode, LaserGeometry, Period, RecordError, Recorder};
@@ -11,7 +12,7 @@ use crate::sim::LaserSpec;
 use crate::sim::env::{Env, Outcome};
 use crate::sim::robot::Pose;
 use crate::sim::world::World;
-use controller::layers::{Layered, Layers};
+use controller::layers::{LayerConfig, Layered, Layers, LayersError};
 use policy_core::Policy;
 use policy_core::mlp::DefaultWorkspace;
 
@@ -24,14 +25,8 @@ pub struct EpisodeRun {
     pub poses: Vec<Pose>,
     /// (v, omega) of every step, as sent.
     pub commands: Vec<(f64, f64)>,
-    /// Steps in which the safety field changed the policy's command.
-    pub interventions: usize,
-    /// Steps in which the deadlock escape added noise to it.
-    pub escapes: usize,
-    /// Steps in which the detour drove instead of the policy.
-    pub detours: usize,
-    /// Steps in which the rear limit stopped a reversing command.
-    pub reverse_limits: usize,
+    /// How often each layer acted.
+    pub layers: LayerCounts,
 }
 
 impl EpisodeRun {
@@ -40,15 +35,18 @@ impl EpisodeRun {
         self.poses.iter().map(|p| [p[0], p[1]]).collect()
     }
 
+    /// The episode as every evaluator describes it, measured by the `env` it ran in (no
+    /// expert measure, no recoveries).
+    pub fn evaluated(&self, pair: Pair, env: &Env) -> evaluation::Episode {
+        evaluation::Episode {
+            path_length: env.path_length(),
+            ..evaluation::Episode::from_trace(self.trace(pair), env.steps(), self.layers)
+        }
+    }
+
     /// The episode as drawn on a map: its path, and where it crashed.
     pub fn trace(&self, pair: Pair) -> EpisodeTrace {
-        let path = self.path();
-        let crashes = if self.outcome == Outcome::Crash {
-            path.last().copied().into_iter().collect()
-        } else {
-            Vec::new()
-        };
-        EpisodeTrace { start: pair.start, target: pair.target, path, outcome: self.outcome, crashes }
+        EpisodeTrace::ended(pair.start, pair.target, self.path(), self.outcome)
     }
 }
 
@@ -74,6 +72,16 @@ impl Sent {
     pub fn unchanged(v: f32, omega: f32) -> Self {
         Sent { v, omega, limited: false, escaped: false, detoured: false, reverse_limited: false }
     }
+
+    /// The layers that acted on this command, as counts of one period.
+    pub fn layer_counts(&self) -> LayerCounts {
+        LayerCounts {
+            safety_interventions: usize::from(self.limited),
+            escapes: usize::from(self.escaped),
+            detours: usize::from(self.detoured),
+            reverse_limits: usize::from(self.reverse_limited),
+        }
+    }
 }
 
 /// The firmware controller's layers between the policy and the base, for one episode:
@@ -97,7 +105,7 @@ pub fn run_policy(
     }
     let mut ws = DefaultWorkspace::new();
     let (mut poses, mut commands) = (vec![pair.start], Vec::new());
-    let (mut interventions, mut escapes, mut detours, mut reverse_limits) = (0, 0, 0, 0);
+    let mut counts = LayerCounts::default();
     loop {
         let (target, previous) = (env.relative_target(), env.previous_command());
         let action = policy.step(env.scan(), target, previous, &mut ws).ok().map(|(a, _)| a);
@@ -107,10 +115,7 @@ pub fn run_policy(
             // The firmware stops on an error; the simulated robot does the same.
             (None, _) => Sent::unchanged(0.0, 0.0),
         };
-        interventions += usize::from(sent.limited);
-        escapes += usize::from(sent.escaped);
-        detours += usize::from(sent.detoured);
-        reverse_limits += usize::from(sent.reverse_limited);
+        counts += sent.layer_counts();
         if let Some(recording) = recording.as_deref_mut() {
             let state = if action.is_some() { "driving" } else { "safety_stop" };
             let policy = action.map(|a| (a.v, a.omega));
@@ -125,7 +130,7 @@ pub fn run_policy(
                 let (pose, target) = (env.pose(), env.target());
                 recording.end(env.scan(), pose, target, outcome);
             }
-            return EpisodeRun { outcome, poses, commands, interventions, escapes, detours, reverse_limits };
+            return EpisodeRun { outcome, poses, commands, layers: counts };
         }
     }
 }
@@ -146,6 +151,23 @@ pub fn run_through_controller(
     let mut send =
         |scan: &[f32], target: [f32; 2], v, omega| Sent::from(layers.apply(scan, target, v, omega));
     run_policy(policy, env, pair, Some(&mut send), recording)
+}
+
+/// The firmware controller's layers of `config` for the simulated laser `laser` (the safety
+/// field and the detour read the scan with that laser's beam angles and mounting). `None`
+/// when every layer is off: the policy alone.
+pub fn layers_for(laser: &LaserSpec, config: LayerConfig) -> Result<Option<Layers>, LayersError> {
+    if config == LayerConfig::OFF {
+        return Ok(None);
+    }
+    let (first, increment, offset) =
+        (laser.angle_min as f32, laser.angle_increment as f32, laser.forward_offset as f32);
+    Layers::with(LayerConfig {
+        detour: config.detour.map(|d| d.with_laser(first, increment, offset)),
+        safety_field: config.safety_field.map(|f| f.with_laser(first, increment, offset)),
+        ..config
+    })
+    .map(Some)
 }
 
 impl From<Layered> for Sent {

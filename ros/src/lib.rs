@@ -8,7 +8,8 @@
 //! - [`node`]: the node: scans, odometry and goals in, `/cmd_vel` and a status out, the
 //!   controller of the firmware (its layers and defaults) in between;
 //! - [`virtual_robot`]: the simulator behind ROS topics: `/scan` and `/odom` out, `/cmd_vel`
-//!   in, for trying the node (and testing it) without a robot.
+//!   in, for trying the node (and testing it) without a robot;
+//! - [`cli`]: the command line, a thin layer over the above.
 
 /// The generated message types, by package (`msgs::sensor_msgs::LaserScan`, ...).
 #[allow(clippy::all, missing_docs, non_snake_case, non_camel_case_types, unused)]
@@ -16,6 +17,7 @@ pub mod msgs {
     include!(concat!(env!("OUT_DIR"), "/messages.rs"));
 }
 
+pub mod cli;
 pub mod node;
 pub mod params;
 pub mod scan;

@@ -114,7 +114,7 @@ fn a_sil_run_records_every_control_cycle_of_the_firmware_s_controller() {
     let cycles = r.timing.cycles as u64;
     assert_eq!(counts["/scan"], cycles + 1, "{counts:?}");
     assert_eq!(counts["/episode"], 1);
-    let end = if r.overall.success == 1.0 { "success" } else { "not success" };
+    let end = if r.evaluation.overall.success == 1.0 { "success" } else { "not success" };
     assert_eq!(states.last().map(String::as_str), Some(end), "{states:?}");
     assert!(states[..states.len() - 1].iter().all(|s| s == "driving" || s == "safety_stop"), "{states:?}");
 }

@@ -115,8 +115,9 @@ fn three_sigma(rates: &[f64], per_map: usize) -> (f64, f64) {
 /// all 100, within the sampling noise of 20 of 100 pairs; the untrained example crashes.
 #[test]
 fn the_default_policy_navigates_the_test_maps_as_its_evaluation_record_says() {
+    use navsim::evaluation::Summary;
     use navsim::sim::env::EpisodeConfig;
-    use trainer::eval::{Driver, evaluate_map, summarise};
+    use trainer::eval::{Driver, evaluate_map};
     const PAIRS: usize = 20;
     let record: serde_json::Value =
         serde_json::from_slice(&std::fs::read(DEFAULT_EVALUATION).unwrap()).unwrap();
@@ -139,7 +140,7 @@ fn the_default_policy_navigates_the_test_maps_as_its_evaluation_record_says() {
                 None,
             ));
         }
-        let r = summarise(&episodes);
+        let r = Summary::of(&episodes);
         println!("{name}: success {:.2}, timeout {:.2}, crash {:.2}", r.success, r.timeout, r.crash);
         if name.starts_with("default") {
             println!("  recorded: success in {success:.3?}, crash in {crash:.3?} (3 sigma)");

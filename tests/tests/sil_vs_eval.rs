@@ -5,12 +5,13 @@
 
 use controller::escape::EscapeConfig;
 use firmware_sim::sil::run::{SilConfig, run_episode};
+use navsim::evaluation::Summary;
 use navsim::maps::resolve_map;
 use navsim::pairs;
 use navsim::sim::env::EpisodeConfig;
 use navsim::sim::world::World;
 use policy_core::Policy;
-use trainer::eval::{Driver, evaluate_map, summarise};
+use trainer::eval::{Driver, evaluate_map};
 
 #[test]
 fn sil_and_trainer_eval_agree_on_the_same_pairs() {
@@ -24,7 +25,11 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
     // Without the controller's layers, and with the safety field and the deadlock escape
     // (the firmware's default), the same on both sides.
     let laser = EpisodeConfig::evaluation().laser;
-    let field = trainer::eval::safety_field_for(&laser);
+    let field = controller::safety::SafetyConfig::KOBUKI.with_laser(
+        laser.angle_min as f32,
+        laser.angle_increment as f32,
+        laser.forward_offset as f32,
+    );
     let cases =
         [(false, false, "without the layers"), (false, true, "with the field"), (true, true, "with both")];
     for (escape, safety, name) in cases {
@@ -34,7 +39,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
             safety_field: safety.then_some(controller::safety::SafetyConfig::KOBUKI),
             ..controller::layers::LayerConfig::OFF
         };
-        let layers = trainer::eval::layers_for(&laser, config).unwrap();
+        let layers = navsim::rollout::layers_for(&laser, config).unwrap();
         let eval = evaluate_map(
             Driver::Policy { policy: &policy, layers: layers.as_ref() },
             World::new(map.name.clone(), map.grid.clone()),
@@ -53,7 +58,7 @@ fn sil_and_trainer_eval_agree_on_the_same_pairs() {
         let sil: Vec<_> = pairs.iter().map(|&p| run_episode(&policy, &world, p, config).unwrap()).collect();
         let same = eval.iter().zip(&sil).filter(|(e, s)| e.outcome == s.outcome).count();
         let (e, s) = (
-            summarise(&eval),
+            Summary::of(&eval),
             sil.iter().filter(|s| s.outcome == navsim::sim::env::Outcome::Success).count(),
         );
         println!(

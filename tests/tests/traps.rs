@@ -84,7 +84,7 @@ fn traps() -> Vec<(World, Pair)> {
 
 fn run(policy: &Policy<'_>, world: &World, pair: Pair, config: LayerConfig) -> navsim::rollout::EpisodeRun {
     let episode = EpisodeConfig::evaluation();
-    let layers = trainer::eval::layers_for(&episode.laser, config).unwrap();
+    let layers = navsim::rollout::layers_for(&episode.laser, config).unwrap();
     let mut env = Env::new(Arc::new(vec![world.clone()]), episode, 0);
     navsim::rollout::run_through_controller(policy, &mut env, pair, layers.as_ref(), None)
 }
@@ -102,7 +102,7 @@ fn the_detour_is_what_solves_the_cup_and_the_dead_end() {
             "{}: layers {:?} ({} detour periods), without the detour {:?}",
             world.name(),
             with.outcome,
-            with.detours,
+            with.layers.detours,
             without.outcome
         ));
         for run in [&with, &without] {

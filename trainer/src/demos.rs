@@ -8,8 +8,8 @@
 //! was the same body after the magic and version, without the length, with the CRC after it; it
 //! still reads.
 
-use crate::expert::Expert;
 use indicatif::{ProgressBar, ProgressStyle};
+use navsim::expert::Expert;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome, RewardKind};
 use navsim::sim::world::World;
 use policy_core::crc32::crc32;

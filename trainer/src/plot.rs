@@ -9,8 +9,8 @@
 //!
 //! Text is drawn with a font embedded in the binary: a CI machine may have no system fonts.
 
-use crate::eval::{EvalReport, EvalResult};
 use crate::rl::selection::Score;
+use navsim::evaluation::{Report, Summary};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -297,7 +297,7 @@ pub fn curves(runs: &[Curve], window: usize, out: &Path) -> Result<(), Box<dyn E
 }
 
 /// Reads a `trainer eval --json` report.
-pub fn read_eval(path: &Path) -> Result<EvalReport, Box<dyn Error>> {
+pub fn read_eval(path: &Path) -> Result<Report, Box<dyn Error>> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?)
 }
@@ -305,9 +305,9 @@ pub fn read_eval(path: &Path) -> Result<EvalReport, Box<dyn Error>> {
 /// Evaluation bars (Fig. 6): per model a horizontal bar stacking success / timeout / crash
 /// (green / orange / red). With several maps among the reports, one group of bars per map, then
 /// the overall group; otherwise the overall group alone.
-pub fn eval_bars(results: &[(String, EvalReport)], out: &Path) -> Result<(), Box<dyn Error>> {
+pub fn eval_bars(results: &[(String, Report)], out: &Path) -> Result<(), Box<dyn Error>> {
     let maps: BTreeSet<&String> = results.iter().flat_map(|(_, r)| r.maps.keys()).collect();
-    let mut bars: Vec<(String, Option<&EvalResult>)> = Vec::new();
+    let mut bars: Vec<(String, Option<&Summary>)> = Vec::new();
     if maps.len() > 1 {
         for &map in &maps {
             for (model, report) in results {
@@ -503,7 +503,7 @@ mod tests {
                 1.0 - success - crash
             );
             let json = format!(r#"{{"overall": {r}, "maps": {{"maze": {r}, "clutter": {r}}}}}"#);
-            serde_json::from_str::<EvalReport>(&json).unwrap()
+            serde_json::from_str::<Report>(&json).unwrap()
         };
         let out = scratch("eval.png");
         eval_bars(&[("il".into(), report(0.6, 0.3)), ("il+rl".into(), report(0.9, 0.05))], &out).unwrap();
@@ -516,7 +516,7 @@ mod tests {
         // A file `trainer eval --json` wrote for the paper recipe's int8 export
         // (weights/MANIFEST.md), with the numbers docs/learning.md quotes from it.
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../results/c1000+CPO/eval-int8.json");
-        let file: EvalReport = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+        let file: Report = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
         assert_eq!((file.overall.episodes, file.overall.success, file.overall.crash), (200, 0.87, 0.04));
         assert_eq!((file.maps["maze"].success, file.maps["clutter"].success), (0.8, 0.94));
         let out = scratch("recorded.png");

@@ -5,11 +5,12 @@
 //! iterations each RL run needs to reach CPO123's final training success (the paper's
 //! sample-efficiency claim, Sec. V-B and Fig. 4).
 
-use crate::eval::{Driver, EvalResult, evaluate_map, summarise};
+use crate::eval::{Driver, evaluate_map};
 use crate::plot::{Curve, DEFAULT_WINDOW, MetricsRow, curves, read_metrics, rolling_mean};
 use crate::rl::checkpoint::Checkpoint;
 use crate::rl::export::export_checkpoint;
 use crate::zoo;
+use navsim::evaluation::Summary;
 use navsim::pairs;
 use navsim::sim::env::EpisodeConfig;
 use navsim::sim::world::World;
@@ -36,9 +37,9 @@ pub struct ModelResult {
     /// RL iterations done (0 for IL alone).
     pub iterations: usize,
     /// On maze and clutter, 100 fixed pairs each.
-    pub maze_clutter: EvalResult,
+    pub maze_clutter: Summary,
     /// On tm1, tm2, tm3, 100 fixed pairs each.
-    pub train_rooms: EvalResult,
+    pub train_rooms: Summary,
     /// The paper's success / timeout / crash % on its test maps.
     pub paper: String,
     /// Mean training success (stochastic policy, stalls do not end episodes) over the last
@@ -80,7 +81,7 @@ fn run_folders(runs: &Path) -> Result<Vec<RunFolder>, Box<dyn Error>> {
 
 /// Success / timeout / crash of the weights file `policy` over the first `episodes` fixed
 /// pairs of each of `maps`.
-pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalResult, Box<dyn Error>> {
+pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<Summary, Box<dyn Error>> {
     let policy = Policy::from_bytes(policy).map_err(|e| format!("{e}"))?;
     let mut evaluated = Vec::new();
     for &name in maps {
@@ -96,7 +97,7 @@ pub fn evaluate(policy: &[u8], maps: &[&str], episodes: usize) -> Result<EvalRes
             None,
         ));
     }
-    Ok(summarise(&evaluated))
+    Ok(Summary::of(&evaluated))
 }
 
 fn result(
@@ -192,9 +193,8 @@ pub fn collect(runs: &Path, out: &Path) -> Result<Reproduction, Box<dyn Error>> 
 
 /// The Markdown table of `report`: the paper's Table II beside ours.
 pub fn table(report: &Reproduction) -> String {
-    let pct = |r: &EvalResult| {
-        format!("{:.1} / {:.1} / {:.1}", 100.0 * r.success, 100.0 * r.timeout, 100.0 * r.crash)
-    };
+    let pct =
+        |r: &Summary| format!("{:.1} / {:.1} / {:.1}", 100.0 * r.success, 100.0 * r.timeout, 100.0 * r.crash);
     let mut text = String::from(
         "| model | seed | RL iterations | paper, test maps | ours, maze + clutter | ours, tm1-tm3 | final training success | iterations to CPO123's final |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- |\n",

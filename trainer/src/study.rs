@@ -267,10 +267,7 @@ mod tests {
             outcome: Outcome::Crash,
             poses: vec![[0.5, 0.5, 0.0], pose],
             commands: vec![command],
-            interventions: 0,
-            escapes: 0,
-            detours: 0,
-            reverse_limits: 0,
+            layers: Default::default(),
         }
     }
 
@@ -302,10 +299,7 @@ mod tests {
             outcome: Outcome::Timeout,
             poses: (0..=150).map(|k| [1.0 + 0.01 * (k % 2) as f64, 1.0, 0.0]).collect(),
             commands: (0..150).map(|k| (0.0, if k % 2 == 0 { 0.5 } else { -0.5 })).collect(),
-            interventions: 0,
-            escapes: 0,
-            detours: 0,
-            reverse_limits: 0,
+            layers: Default::default(),
         };
         assert_eq!(classify(&w, &stuck), Some(Failure::Oscillating));
         let moving = EpisodeRun {

@@ -67,7 +67,7 @@ fn pairs_demos_and_expert_eval_on_a_builtin_map() {
         "demos",
         "--maps",
         "simple",
-        "--trajectories",
+        "--count",
         "2",
         "--seed",
         "3",
@@ -178,7 +178,7 @@ fn the_command_line_lists_generates_and_renders() {
     let episodes = dir.join("e.jsonl");
     let args = ["maps", "render", "--map", yaml_path.to_str().unwrap(), "-o", png_path.to_str().unwrap()];
     let rendered =
-        trainer(&[&args[..], &["--episodes", episodes.to_str().unwrap(), "--scale", "3"]].concat());
+        trainer(&[&args[..], &["--trajectories", episodes.to_str().unwrap(), "--scale", "3"]].concat());
     assert!(rendered.status.success(), "{}", String::from_utf8_lossy(&rendered.stderr));
     let png = std::fs::read(&png_path).unwrap();
     let reader = png::Decoder::new(std::io::Cursor::new(&png)).read_info().unwrap();

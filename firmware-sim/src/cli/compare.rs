@@ -1,6 +1,6 @@
 //! `firmware-sim compare`: the accuracy of a policy against a reference policy.
 
-use firmware_sim::{WeightsFile, compare, synthetic, visited};
+use crate::{WeightsFile, compare, synthetic, visited};
 use std::path::PathBuf;
 
 /// `firmware-sim compare`.

@@ -2,9 +2,10 @@
 //! (or a `virtual-robot`) over its serial ports to a goal.
 
 use super::STOP_REQUESTED;
-use firmware_sim::layer_switches::LayerSwitches;
-use firmware_sim::serial::{KOBUKI_BAUD, Serial};
-use firmware_sim::{WeightsFile, drive};
+use crate::serial::{KOBUKI_BAUD, Serial};
+use crate::{WeightsFile, drive};
+use controller::layers::LayerSelection;
+use navsim::evaluation::LayerCounts;
 use navsim::numbers::parse_numbers;
 use navsim::rollout::Recording;
 use std::path::PathBuf;
@@ -15,10 +16,10 @@ pub struct DriveArgs {
     /// The Kobuki's serial port (its USB-serial adapter, e.g. /dev/ttyUSB0; or a
     /// `virtual-robot`'s).
     #[arg(long)]
-    pub kobuki: PathBuf,
+    pub kobuki_port: PathBuf,
     /// The laser's serial port (e.g. /dev/ttyACM0).
     #[arg(long)]
-    pub laser: PathBuf,
+    pub laser_port: PathBuf,
     /// The policy: a weights file.
     #[arg(long, default_value = "weights/default-int8.postcard")]
     pub policy: PathBuf,
@@ -28,8 +29,9 @@ pub struct DriveArgs {
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 300.0)]
     pub time_limit: f64,
-    #[command(flatten)]
-    pub layers: LayerSwitches,
+    /// The controller's layers.
+    #[arg(long, default_value = "all", value_name = "LAYERS", help = controller::layers::selection::HELP)]
+    pub layers: LayerSelection,
     /// Record the drive as MCAP (every control cycle: the scan, the odometry pose, the
     /// goal, the command before and after the layers, the state; in the odom frame).
     #[arg(long, value_name = "FILE.mcap")]
@@ -57,8 +59,8 @@ pub fn run(args: &DriveArgs) -> Result<(), Box<dyn std::error::Error>> {
         layers: args.layers.config(),
         ..drive::DriveOptions::to(args.goal)
     };
-    let mut kobuki = Serial::open(&args.kobuki, KOBUKI_BAUD)?;
-    let mut laser = Serial::open(&args.laser, KOBUKI_BAUD)?;
+    let mut kobuki = Serial::open(&args.kobuki_port, KOBUKI_BAUD)?;
+    let mut laser = Serial::open(&args.laser_port, KOBUKI_BAUD)?;
     super::install_stop_handler()?;
     // SAFETY: isatty only inspects the descriptor.
     let terminal = unsafe { libc::isatty(2) } == 1;
@@ -69,7 +71,7 @@ pub fn run(args: &DriveArgs) -> Result<(), Box<dyn std::error::Error>> {
             let pose = [f64::from(s.pose.x), f64::from(s.pose.y), f64::from(s.pose.heading)];
             let policy = s.cycle.action.map(|a| (a.v, a.omega));
             let time_ns = (s.elapsed_s * 1e9) as u64;
-            let sent = firmware_sim::sil::run::sent_of(&s.cycle);
+            let sent = crate::sil::run::sent_of(&s.cycle);
             recording.period_at(time_ns, s.scan, pose, goal, policy, sent, s.cycle.state.name());
         }
     });
@@ -82,19 +84,16 @@ pub fn run(args: &DriveArgs) -> Result<(), Box<dyn std::error::Error>> {
     let summary = summary?;
     let c = summary.counters;
     if args.json {
-        println!(
-            "{}",
+        // The layers' counts under the keys every evaluator's report uses.
+        let mut json = serde_json::to_value(LayerCounts::from(&c))?;
+        json.as_object_mut().ok_or("the layer counts are not a JSON object")?.extend(
             serde_json::json!({
                 "end": format!("{:?}", summary.end),
                 "seconds": summary.seconds,
                 "distance_to_goal": summary.distance_to_goal,
                 "pose": [summary.pose.x, summary.pose.y, summary.pose.heading],
-                "cycles": c.cycles,
+                "steps": c.cycles,
                 "safety_stops": c.safety_stops,
-                "safety_interventions": c.safety_interventions,
-                "escapes": c.escapes,
-                "detours": c.detours,
-                "reverse_limits": c.reverse_limits,
                 "policy_errors": c.policy_errors,
                 "feedback_packets": c.feedback_packets,
                 "dropped_base_bytes": c.dropped_base_bytes,
@@ -104,7 +103,11 @@ pub fn run(args: &DriveArgs) -> Result<(), Box<dyn std::error::Error>> {
                 "bytes_from_laser": summary.bytes[1],
                 "bytes_to_kobuki": summary.bytes[2],
             })
+            .as_object()
+            .cloned()
+            .unwrap_or_default(),
         );
+        println!("{json}");
     }
     eprintln!(
         "{:?} after {:.1} s, {:.2} m from the goal by odometry; the base was sent a stop",

@@ -1,10 +1,10 @@
 //! `firmware-sim hil`: hardware in the loop without hardware, the STM32F405 board image in
 //! QEMU against the virtual Kobuki and Hokuyo in real time.
 
-use firmware_sim::cortex_m::CortexM;
-use firmware_sim::sil::link::Faults;
-use firmware_sim::sil::realtime::{Devices, OutputFaults};
-use firmware_sim::{hil, pil};
+use crate::cortex_m::CortexM;
+use crate::sil::link::Faults;
+use crate::sil::realtime::{Devices, OutputFaults};
+use crate::{hil, pil};
 use std::path::PathBuf;
 
 /// `firmware-sim hil`.
@@ -28,8 +28,8 @@ pub struct HilArgs {
     pub time_limit: f64,
     /// Faults on what the devices send to the image, e.g. corrupt=0.001,drop=0.001
     /// (probabilities per byte).
-    #[arg(long, default_value = "")]
-    pub faults: String,
+    #[arg(long, default_value = "", value_parser = Faults::parse)]
+    pub faults: Faults,
     /// Seed of the fault randomness.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -55,7 +55,7 @@ pub fn run(args: &HilArgs) -> Result<(), Box<dyn std::error::Error>> {
         jobs: args.jobs,
         time_limit: super::time_limit(args.time_limit)?,
         devices: Devices { kobuki: true, laser: !args.silent_laser },
-        faults: OutputFaults { faults: Faults::parse(&args.faults)?, seed: args.seed },
+        faults: OutputFaults { faults: args.faults, seed: args.seed },
     };
     let progress = |k: usize, n: usize, map: &str, outcome: navsim::sim::env::Outcome, seconds: f64| {
         eprintln!("episode {k}/{n} ({map}): {outcome:?} after {seconds:.1} s");
@@ -85,26 +85,11 @@ pub fn run(args: &HilArgs) -> Result<(), Box<dyn std::error::Error>> {
 }
 
 fn print_hil(r: &hil::HilReport) {
-    for (name, m) in &r.maps {
-        let e = r.eval_maps.get(name).cloned().unwrap_or_default();
-        println!(
-            "{name}: {} episodes, success {:.1}% timeout {:.1}% crash {:.1}%  (trainer eval: {:.1}% / {:.1}% / {:.1}%)",
-            m.episodes,
-            100.0 * m.success,
-            100.0 * m.timeout,
-            100.0 * m.crash,
-            100.0 * e.success,
-            100.0 * e.timeout,
-            100.0 * e.crash
-        );
-    }
-    println!(
-        "overall: success {:.1}% (trainer eval {:.1}%), same outcome on {} of {} pairs",
-        100.0 * r.success,
-        100.0 * r.eval_success,
-        r.same_outcome,
-        r.episodes
-    );
+    println!("the image:");
+    r.evaluation.lines().iter().for_each(|line| println!("{line}"));
+    println!("trainer eval on the same pairs, every layer:");
+    r.simulator.lines().iter().for_each(|line| println!("{line}"));
+    println!("same outcome on {} of {} pairs", r.same_outcome, r.evaluation.overall.episodes);
     println!(
         "control periods: {}, instructions p50 {} p99 {} max {} (budget {}); deadline misses {}; resets {}; faults {}",
         r.cycles,
@@ -116,14 +101,10 @@ fn print_hil(r: &hil::HilReport) {
         r.watchdog_resets,
         r.image_faults
     );
-    let l = &r.layer_cycles;
+    let seconds = r.evaluation.overall.steps as f64 * navsim::sim::robot::PERIOD;
     println!(
-        "layers: of {} control cycles, safety field {}, escape {}, detour {}, rear limit {}",
-        r.heartbeats, l.safety_field, l.escape, l.detour, l.reverse_limit
-    );
-    println!(
-        "image: flash {} bytes, RAM {} bytes ({} stack); {:.0} s of episodes on the image's clock in {:.0} s of wall time",
-        r.flash_bytes, r.ram_bytes, r.stack_bytes, r.episode_seconds, r.wall_seconds
+        "image: flash {} bytes, RAM {} bytes ({} stack); {seconds:.0} s of episodes on the image's clock in {:.0} s of wall time",
+        r.flash_bytes, r.ram_bytes, r.stack_bytes, r.wall_seconds
     );
     println!("bytes: {:?}", r.bytes);
 }

@@ -1,6 +1,6 @@
 //! `firmware-sim infer`: a policy's actions for the observations of JSON lines on stdin.
 
-use firmware_sim::{WeightsFile, infer};
+use crate::{WeightsFile, infer};
 use std::io;
 use std::path::PathBuf;
 

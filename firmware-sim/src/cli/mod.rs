@@ -1,4 +1,5 @@
-//! The `firmware-sim` subcommands: argument definitions (clap), what they run and print.
+//! The `firmware-sim` command line: [`Cli`], its subcommands' argument definitions (clap), what
+//! they run and print.
 
 mod compare;
 mod drive;
@@ -9,7 +10,7 @@ mod protocol;
 mod run;
 mod virtual_robot;
 
-use clap::Subcommand;
+use clap::{Parser, Subcommand};
 use navsim::record::RecordError;
 use navsim::rollout::Recording;
 use std::io;
@@ -17,6 +18,16 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
+/// Software-in-the-loop tools around the policy-core firmware.
+#[derive(Parser)]
+#[command(name = "firmware-sim", version, about)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
 #[derive(Subcommand)]
 pub enum Command {
     /// Run a policy on JSON lines from stdin: {"scan": [1080 ranges, m], "target": [x, y]} in
@@ -51,7 +62,7 @@ pub enum Command {
     /// Hardware in the loop, without hardware: build the STM32F405 board image
     /// (firmware/board) with the weights, run it in qemu-system-arm's netduinoplus2 against
     /// the virtual Kobuki and Hokuyo in real time on the fixed pairs of each map, and report
-    /// success / timeout / crash next to `trainer eval --safety-field` on the same pairs, the
+    /// success / timeout / crash next to `trainer eval`'s through the same layers on the same pairs, the
     /// instructions of every control period (p50, p99, max), deadline misses, resets, bytes,
     /// flash and RAM. Exits non-zero when the image faulted, reset or stopped, or is over
     /// its flash (512 KiB) or RAM (64 KiB) budget. Needs scripts/install-cortex-m-toolchain.sh.

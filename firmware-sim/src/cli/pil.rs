@@ -1,8 +1,8 @@
 //! `firmware-sim pil`: processor in the loop, the policy's Cortex-M4F image in QEMU, measured
 //! and checked against the host.
 
-use firmware_sim::cortex_m::CortexM;
-use firmware_sim::pil;
+use crate::cortex_m::CortexM;
+use crate::pil;
 use std::path::PathBuf;
 
 /// `firmware-sim pil`.

@@ -1,7 +1,7 @@
 //! `firmware-sim kobuki` and `firmware-sim scip`: the Kobuki and Hokuyo SCIP 2.0 protocol tools.
 
+use crate::tools;
 use clap::Subcommand;
-use firmware_sim::tools;
 use std::io;
 use std::io::Read;
 

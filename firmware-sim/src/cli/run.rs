@@ -1,11 +1,11 @@
 //! `firmware-sim run`: software in the loop, the controller against the simulator's virtual
 //! Kobuki and Hokuyo over byte links.
 
-use firmware_sim::WeightsFile;
-use firmware_sim::layer_switches::LayerSwitches;
-use firmware_sim::sil::link::Faults;
-use firmware_sim::sil::report;
-use firmware_sim::sil::run::{LinkKind, SilConfig};
+use crate::WeightsFile;
+use crate::sil::link::Faults;
+use crate::sil::report;
+use crate::sil::run::{LinkKind, SilConfig};
+use controller::layers::LayerSelection;
 use std::path::PathBuf;
 
 /// `firmware-sim run`.
@@ -22,8 +22,8 @@ pub struct RunArgs {
     pub episodes: usize,
     /// Link faults, e.g. corrupt=0.001,drop=0.001,latency=5,jitter=3 (probabilities per
     /// byte, milliseconds).
-    #[arg(long, default_value = "")]
-    pub faults: String,
+    #[arg(long, default_value = "", value_parser = Faults::parse)]
+    pub faults: Faults,
     /// Seed of the fault randomness.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -33,8 +33,9 @@ pub struct RunArgs {
     /// Exit non-zero when the 99th-percentile cycle compute time exceeds this, ms.
     #[arg(long)]
     pub budget_ms: Option<f64>,
-    #[command(flatten)]
-    pub layers: LayerSwitches,
+    /// The controller's layers.
+    #[arg(long, default_value = "all", value_name = "LAYERS", help = controller::layers::selection::HELP)]
+    pub layers: LayerSelection,
     /// Record every episode as MCAP (the map, the scan the controller decoded, the base's
     /// true pose, the target, the command before and after the layers, the state).
     #[arg(long, value_name = "FILE.mcap")]
@@ -54,14 +55,13 @@ pub enum Link {
 
 /// Runs the episodes and prints the report; fails on an unsafe episode or over the budget.
 pub fn run(args: &RunArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let faults = Faults::parse(&args.faults)?;
     let file = WeightsFile::read(&args.policy)?;
     let link = match args.link {
         Link::Memory => LinkKind::Memory,
         Link::Pty => LinkKind::Pty,
     };
     let layers = args.layers.config();
-    let config = SilConfig { faults, seed: args.seed, link, layers };
+    let config = SilConfig { faults: args.faults, seed: args.seed, link, layers };
     let mut recording = super::recording(args.record.as_deref())?;
     let r = report::run(&file.policy()?, &args.maps, args.episodes, config, recording.as_mut())?;
     if let Some(recording) = recording {
@@ -70,27 +70,15 @@ pub fn run(args: &RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     if args.json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
-        for (name, m) in r.maps.iter().chain([(&"overall".to_string(), &r.overall)]) {
-            println!(
-                "{name:>10}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%",
-                m.episodes,
-                100.0 * m.success,
-                100.0 * m.timeout,
-                100.0 * m.crash
-            );
-        }
+        r.evaluation.lines().iter().for_each(|line| println!("{line}"));
         let t = &r.timing;
         println!(
             "cycle compute time over {} cycles: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms (period 200 ms, {} deadline misses)",
             t.cycles, t.p50_ms, t.p99_ms, t.max_ms, t.deadline_misses
         );
         println!(
-            "safety stops {}, safety-field interventions {}, escape cycles {}, detour cycles {}, reverse limits {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
+            "safety stops {}, unsafe episodes {}; links corrupted {} and dropped {} bytes; controller rejected {} base bytes and {} scans",
             r.safety_stops,
-            r.safety_interventions,
-            r.escapes,
-            r.detours,
-            r.reverse_limits,
             r.unsafe_episodes,
             r.corrupted_bytes,
             r.dropped_bytes,

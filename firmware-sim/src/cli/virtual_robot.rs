@@ -2,7 +2,7 @@
 //! simulated map, for `drive` without a robot.
 
 use super::STOP_REQUESTED;
-use firmware_sim::sil::realtime::{Devices, VirtualRobot};
+use crate::sil::realtime::{Devices, VirtualRobot};
 use navsim::numbers::parse_numbers;
 use std::sync::atomic::Ordering;
 
@@ -15,7 +15,7 @@ pub struct VirtualRobotArgs {
     /// The start pose in the map frame: x, y (m), heading (rad). Default: the start of
     /// the map's first evaluation pair.
     #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
-    pub start: Option<[f64; 3]>,
+    pub pose: Option<[f64; 3]>,
 }
 
 fn parse_pose(text: &str) -> Result<[f64; 3], String> {
@@ -26,12 +26,12 @@ fn parse_pose(text: &str) -> Result<[f64; 3], String> {
 pub fn run(args: &VirtualRobotArgs) -> Result<(), Box<dyn std::error::Error>> {
     let map = &args.map;
     let world = navsim::maps::resolve_world(map)?;
-    let start = match args.start {
+    let start = match args.pose {
         Some(pose) => pose,
         None => navsim::pairs::evaluation_set(map, &world)?
             .first()
             .map(|pair| pair.start)
-            .ok_or_else(|| format!("{map} has no evaluation pairs: give --start"))?,
+            .ok_or_else(|| format!("{map} has no evaluation pairs: give --pose"))?,
     };
     let robot = VirtualRobot::start(world, start, Devices::default())?;
     super::install_stop_handler()?;

@@ -22,6 +22,8 @@ use crate::sil::realtime::{Devices, LiveScan, OutputFaults, Pace, RobotLog, Robo
 use crate::sil::run::goal_in_start_frame;
 use controller::can::slcan;
 use controller::can::{BasicFrame, Goal, LayerActions, Message, encode};
+use navsim::evaluation::Episode;
+use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
 use navsim::sim::env::{GOAL_TOLERANCE, Outcome};
 use navsim::sim::world::World;
@@ -92,6 +94,21 @@ pub struct HilEpisode {
     pub image_alive: bool,
     /// Every scan after the goal, when [`EpisodeSetup::record`] asks for them.
     pub samples: Vec<HilSample>,
+    /// The robot's centre, map frame: at the start, at every heartbeat after the goal, at the
+    /// end.
+    pub path: Vec<[f64; 2]>,
+    /// Heartbeats (control cycles) after the goal.
+    pub cycles: usize,
+}
+
+impl HilEpisode {
+    /// The episode as every evaluator describes it (no expert measure), timed on the image's
+    /// clock.
+    pub fn evaluated(&self, pair: Pair) -> Episode {
+        let trace = EpisodeTrace::ended(pair.start, pair.target, self.path.clone(), self.outcome);
+        let layers = self.telemetry.layers;
+        Episode { seconds: self.seconds, ..Episode::from_trace(trace, self.cycles, layers) }
+    }
 }
 
 /// Kills QEMU when dropped, whatever ends the episode.
@@ -164,6 +181,8 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
     let (mut last_uptime, mut last_progress) = (None::<u32>, Instant::now());
     let mut image_stalled = false;
     let (mut samples, mut scans_seen) = (Vec::new(), 0);
+    let mut path = vec![[pair.start[0], pair.start[1]]];
+    let mut heartbeats_at_goal = 0;
     let outcome = loop {
         std::thread::sleep(POLL);
         if let Some(why) = exited(&mut qemu)? {
@@ -183,12 +202,16 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
                 host.device_send(&line).map_err(io)?;
                 host_bytes_sent += line.len();
                 goal_sent_ms = Some(now_ms);
+                heartbeats_at_goal = telemetry.heartbeats;
             } else if started.elapsed() > BOOT_TIMEOUT {
                 return Err(err(format!("the image sent no boot frame within {BOOT_TIMEOUT:?}")));
             }
             continue;
         };
         let live = robot.live();
+        if telemetry.heartbeats as usize > heartbeats_at_goal as usize + path.len() - 1 {
+            path.push([live.pose[0], live.pose[1]]);
+        }
         if setup.record && live.scans != scans_seen {
             scans_seen = live.scans;
             if let Some(scan) = live.scan.clone() {
@@ -224,7 +247,9 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
     let image_alive = exited(&mut qemu)?.is_none();
     drop(qemu);
     let robot = robot.stop().map_err(io)?;
+    path.push([robot.pose[0], robot.pose[1]]);
     let wall_seconds = started.elapsed().as_secs_f64();
+    let cycles = telemetry.heartbeats.saturating_sub(heartbeats_at_goal) as usize;
     Ok(HilEpisode {
         outcome,
         telemetry,
@@ -235,6 +260,8 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
         image_alive,
         image_stalled,
         samples,
+        path,
+        cycles,
     })
 }
 

@@ -15,15 +15,14 @@ pub mod telemetry;
 use crate::cortex_m::{CortexM, CortexMError, err, sizes};
 use crate::sil::kobuki::{body_velocity, wheel_speeds};
 use crate::sil::realtime::{Devices, OutputFaults};
-use crate::sil::report::{MapResult, shares};
 use controller::can::ClockSource;
 use controller::can::LayerActions;
-use controller::layers::Layers;
-use controller::safety::SafetyConfig;
+use controller::layers::LayerConfig;
 use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
+use navsim::evaluation::{Episode, ExpertReference, Report};
 use navsim::maps::resolve_map;
 use navsim::pairs::{self, Pair};
-use navsim::rollout::{Recording, Sent};
+use navsim::rollout::{Recording, Sent, layers_for};
 use navsim::sim::env::{EVALUATION_TIMEOUT, Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
 use navsim::stats::percentile;
@@ -35,7 +34,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
-use telemetry::LayerCycles;
 
 /// Core-clock cycles per instruction under QEMU: 168 MHz x 1 ns.
 const CYCLES_PER_INSTRUCTION: f64 = 0.168;
@@ -96,29 +94,18 @@ pub struct Bytes {
     pub overrun: u64,
 }
 
-/// The `hil` report.
+/// The `hil` report: the image's episodes as every evaluator reports them (`overall`, `maps`,
+/// `families`: outcomes, path and time against the expert, the layers' actions from the
+/// heartbeats), the simulator's on the same pairs, then what only the HIL measures.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct HilReport {
-    /// Episodes run.
-    pub episodes: usize,
-    /// Fractions of 1 over all episodes.
-    pub success: f64,
-    /// Fractions of 1.
-    pub timeout: f64,
-    /// Fractions of 1.
-    pub crash: f64,
-    /// `trainer eval --safety-field` on the same pairs: success.
-    pub eval_success: f64,
-    /// Its timeouts.
-    pub eval_timeout: f64,
-    /// Its crashes.
-    pub eval_crash: f64,
-    /// Pairs where the image and `trainer eval` ended the same way.
+    /// The image's episodes.
+    #[serde(flatten)]
+    pub evaluation: Report,
+    /// `trainer eval` (every layer, as the image runs them) on the same pairs.
+    pub simulator: Report,
+    /// Pairs where the image and the simulator ended the same way.
     pub same_outcome: usize,
-    /// Per map: the image's outcomes.
-    pub maps: BTreeMap<String, MapResult>,
-    /// Per map: `trainer eval`'s.
-    pub eval_maps: BTreeMap<String, MapResult>,
     /// Control periods measured.
     pub cycles: usize,
     /// Instructions of a control period's work (every byte received, the cycle, the frames
@@ -130,10 +117,6 @@ pub struct HilReport {
     pub cycle_instructions_max: u64,
     /// Late or overrun control cycles, as the image counts them.
     pub deadline_misses: u64,
-    /// Heartbeats received (one per control cycle).
-    pub heartbeats: u64,
-    /// Of those, the cycles in which each layer acted.
-    pub layer_cycles: LayerCycles,
     /// Boots after the first within an episode (QEMU models no watchdog: any reset counts).
     pub watchdog_resets: usize,
     /// Heartbeats with the image's fault state (its panic handler ran).
@@ -142,8 +125,6 @@ pub struct HilReport {
     pub image_exits: usize,
     /// Episodes in which the image's clock stopped (a hang).
     pub image_stalls: usize,
-    /// Time the episodes took on the image's clock, s (their sum).
-    pub episode_seconds: f64,
     /// Flash of the image: code, weights, initial data.
     pub flash_bytes: u64,
     /// RAM of the image: statics and the deepest stack reported.
@@ -177,22 +158,15 @@ pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf
     Ok(image_in(&folder))
 }
 
-/// `trainer eval --safety-field --escape` on one pair (the board's controller runs both): its
-/// episode loop, `navsim::rollout`, through the controller's own layers.
-fn eval_outcome(policy: &Policy<'_>, world: &World, pair: Pair) -> Outcome {
+/// `trainer eval` on one pair, every layer on as the board's controller runs them: its
+/// episode loop (`navsim::rollout`) through the controller's own layers.
+fn simulated(policy: &Policy<'_>, world: &World, pair: Pair) -> Result<Episode, CortexMError> {
     let config = EpisodeConfig::evaluation();
-    // `trainer eval`'s field (`trainer::eval::safety_field_for`), built the same way here:
-    // firmware-sim builds no learning crate.
-    let laser = &config.laser;
-    let field = SafetyConfig::KOBUKI.with_laser(
-        laser.angle_min as f32,
-        laser.angle_increment as f32,
-        laser.forward_offset as f32,
-    );
-    let mut layers = Layers::kobuki();
-    layers.set_safety_field(Some(field));
+    let layers =
+        layers_for(&config.laser, LayerConfig::KOBUKI).map_err(|e| err(format!("the layers: {e}")))?;
     let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    navsim::rollout::run_through_controller(policy, &mut env, pair, Some(&layers), None).outcome
+    let run = navsim::rollout::run_through_controller(policy, &mut env, pair, layers.as_ref(), None);
+    Ok(run.evaluated(pair, &env))
 }
 
 /// One finished episode, for a progress display: its number, how many there are, the map,
@@ -300,25 +274,21 @@ pub fn run(
     }
 
     let mut report = HilReport { flash_bytes, ..HilReport::default() };
-    let mut by_map: BTreeMap<String, (Vec<Outcome>, Vec<Outcome>)> = BTreeMap::new();
+    let (mut image_episodes, mut simulator_episodes) = (Vec::new(), Vec::new());
+    let mut experts: BTreeMap<&str, ExpertReference> = BTreeMap::new();
     for (k, episode) in &episodes {
         let Some((name, world, pair)) = work.get(*k) else { continue };
-        let eval = eval_outcome(&policy, world, *pair);
-        report.same_outcome += usize::from(eval == episode.outcome);
-        let entry = by_map.entry(name.clone()).or_default();
-        entry.0.push(episode.outcome);
-        entry.1.push(eval);
+        let expert = experts
+            .entry(name)
+            .or_insert_with(|| ExpertReference::new(world.clone(), EpisodeConfig::evaluation()))
+            .measure(*pair);
+        let simulator = Episode { expert, ..simulated(&policy, world, *pair)? };
+        report.same_outcome += usize::from(simulator.outcome == episode.outcome);
+        image_episodes.push((name.clone(), Episode { expert, ..episode.evaluated(*pair) }));
+        simulator_episodes.push((name.clone(), simulator));
     }
-    let all: Vec<Outcome> = episodes.iter().map(|(_, e)| e.outcome).collect();
-    let all_eval: Vec<Outcome> = by_map.values().flat_map(|(_, e)| e.iter().copied()).collect();
-    let (image, eval) = (shares(&all), shares(&all_eval));
-    report.episodes = image.episodes;
-    (report.success, report.timeout, report.crash) = (image.success, image.timeout, image.crash);
-    (report.eval_success, report.eval_timeout, report.eval_crash) = (eval.success, eval.timeout, eval.crash);
-    for (name, (image, eval)) in &by_map {
-        report.maps.insert(name.clone(), shares(image));
-        report.eval_maps.insert(name.clone(), shares(eval));
-    }
+    report.evaluation = Report::of(&image_episodes);
+    report.simulator = Report::of(&simulator_episodes);
 
     let mut instructions: Vec<u64> = episodes
         .iter()
@@ -337,10 +307,7 @@ pub fn run(
         report.image_faults += u64::from(t.faults);
         report.image_exits += usize::from(!e.image_alive);
         report.image_stalls += usize::from(e.image_stalled);
-        report.episode_seconds += e.seconds;
         report.stack_bytes = report.stack_bytes.max(u64::from(t.stack_bytes));
-        report.heartbeats += u64::from(t.heartbeats);
-        report.layer_cycles += t.layer_cycles;
         let b = &mut report.bytes;
         b.kobuki_in += e.robot.feedback_bytes as u64;
         b.kobuki_commands += e.robot.commands.len() as u64;

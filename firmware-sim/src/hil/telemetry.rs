@@ -3,7 +3,7 @@
 use controller::State;
 use controller::can::slcan::{Line, LineDecoder};
 use controller::can::{ClockSource, LayerActions, Message, Status, decode};
-use serde::Serialize;
+use navsim::evaluation::LayerCounts;
 
 /// State code of the image's heartbeat after a fault (its panic handler's).
 pub const FAULT_STATE: u8 = 0xFF;
@@ -19,7 +19,7 @@ pub struct Telemetry {
     /// Heartbeats received: one per control cycle.
     pub heartbeats: u32,
     /// Control cycles in which each layer acted, from the heartbeats.
-    pub layer_cycles: LayerCycles,
+    pub layers: LayerCounts,
     /// Heartbeats with the fault state.
     pub faults: u32,
     /// Busy core-clock cycles of every control period.
@@ -60,7 +60,7 @@ impl Telemetry {
                         self.faults += 1;
                     }
                     self.heartbeats += 1;
-                    self.layer_cycles.count(status.layers);
+                    self.layers += layer_counts(status.layers);
                     self.status = Some(status);
                 }
                 Ok(Message::Timing(timing)) => {
@@ -91,34 +91,13 @@ impl Telemetry {
     }
 }
 
-/// Control cycles in which each layer acted, as the heartbeats report them.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct LayerCycles {
-    /// The laser safety field limited the command.
-    pub safety_field: u32,
-    /// The escape drove.
-    pub escape: u32,
-    /// The detour drove.
-    pub detour: u32,
-    /// The rear limit held a reversing command.
-    pub reverse_limit: u32,
-}
-
-impl LayerCycles {
-    fn count(&mut self, layers: LayerActions) {
-        self.safety_field += u32::from(layers.has(LayerActions::SAFETY_FIELD));
-        self.escape += u32::from(layers.has(LayerActions::ESCAPE));
-        self.detour += u32::from(layers.has(LayerActions::DETOUR));
-        self.reverse_limit += u32::from(layers.has(LayerActions::REVERSE_LIMIT));
-    }
-}
-
-impl std::ops::AddAssign for LayerCycles {
-    fn add_assign(&mut self, other: LayerCycles) {
-        self.safety_field += other.safety_field;
-        self.escape += other.escape;
-        self.detour += other.detour;
-        self.reverse_limit += other.reverse_limit;
+/// One heartbeat's layer actions as counts of one cycle.
+fn layer_counts(layers: LayerActions) -> LayerCounts {
+    LayerCounts {
+        safety_interventions: usize::from(layers.has(LayerActions::SAFETY_FIELD)),
+        escapes: usize::from(layers.has(LayerActions::ESCAPE)),
+        detours: usize::from(layers.has(LayerActions::DETOUR)),
+        reverse_limits: usize::from(layers.has(LayerActions::REVERSE_LIMIT)),
     }
 }
 
@@ -139,7 +118,8 @@ mod tests {
         t.push(b"t1238FF00000000000000\r");
         assert_eq!(t.state_name(), "fault");
         assert_eq!((t.heartbeats, t.faults, t.rejected), (3, 1, 0));
-        assert_eq!(t.layer_cycles, LayerCycles { safety_field: 1, escape: 0, detour: 1, reverse_limit: 1 });
+        let acted = LayerCounts { safety_interventions: 1, escapes: 0, detours: 1, reverse_limits: 1 };
+        assert_eq!(t.layers, acted);
         assert_eq!(Telemetry::default().state_name(), "none");
     }
 }

@@ -9,6 +9,8 @@ use super::pty::PtyPair;
 use controller::layers::LayerConfig;
 use controller::{Controller, Cycle, PERIOD_MS, State, laser_start};
 use kobuki_protocol::{Event, PacketFinder, Resync, SubPayloads};
+use navsim::evaluation::{Episode, LayerCounts};
+use navsim::maps::episodes::EpisodeTrace;
 use navsim::pairs::Pair;
 use navsim::rollout::{Recording, Sent};
 use navsim::sim::env::{EVALUATION_TIMEOUT, GOAL_TOLERANCE, Outcome};
@@ -68,24 +70,26 @@ pub struct SilEpisode {
     pub cycle_times_us: Vec<f64>,
     /// Cycles that ended in a safety stop.
     pub safety_stops: u32,
-    /// Cycles in which the safety field slowed the policy's command.
-    pub safety_interventions: u32,
-    /// Cycles in which the deadlock escape added noise to the command.
-    pub escapes: u32,
-    /// Cycles in which the detour drove instead of the policy.
-    pub detours: u32,
-    /// Cycles in which the rear limit stopped a reversing command.
-    pub reverse_limits: u32,
+    /// Cycles in which each layer acted.
+    pub layers: LayerCounts,
     /// Base bytes the controller's packet finder dropped.
     pub dropped_base_bytes: u32,
     /// Scans the controller's decoder rejected.
     pub rejected_scans: u32,
-    /// Robot centre every control cycle, map frame.
+    /// Robot centre at the start, every control cycle and at the end, map frame.
     pub path: Vec<[f64; 2]>,
     /// What the four links did.
     pub links: LinkStats,
     /// Whether the robot moved while a safety stop held (must never happen).
     pub moved_while_stopped: bool,
+}
+
+impl SilEpisode {
+    /// The episode as every evaluator describes it (no expert measure).
+    pub fn evaluated(&self, pair: Pair) -> Episode {
+        let trace = EpisodeTrace::ended(pair.start, pair.target, self.path.clone(), self.outcome);
+        Episode::from_trace(trace, self.cycles as usize, self.layers)
+    }
 }
 
 /// The virtual base's side: the base control commands in the bytes it received.
@@ -186,10 +190,7 @@ pub fn run_recorded_episode(
         cycles: 0,
         cycle_times_us: Vec::new(),
         safety_stops: 0,
-        safety_interventions: 0,
-        escapes: 0,
-        detours: 0,
-        reverse_limits: 0,
+        layers: LayerCounts::default(),
         dropped_base_bytes: 0,
         rejected_scans: 0,
         path: vec![[sx, sy]],
@@ -265,13 +266,11 @@ pub fn run_recorded_episode(
     if let Some(recording) = recording {
         recording.end(controller.scan(), base.pose, pair.target, episode.outcome);
     }
+    episode.path.push([base.pose[0], base.pose[1]]);
     let counters = controller.counters();
     episode.cycles = counters.cycles;
     episode.safety_stops = counters.safety_stops;
-    episode.safety_interventions = counters.safety_interventions;
-    episode.escapes = counters.escapes;
-    episode.detours = counters.detours;
-    episode.reverse_limits = counters.reverse_limits;
+    episode.layers = LayerCounts::from(&counters);
     episode.dropped_base_bytes = counters.dropped_base_bytes;
     episode.rejected_scans = counters.rejected_scans;
     episode.links = [base_up.stats, base_down.stats, laser_up.stats, laser_down.stats]

@@ -33,6 +33,16 @@ pub struct EpisodeTrace {
 }
 
 impl EpisodeTrace {
+    /// The trace of an episode from `start` to `target` along `path` (start first, the end
+    /// last) that ended as `outcome`: a crash at the path's last point.
+    pub fn ended(start: [f64; 3], target: [f64; 2], path: Vec<[f64; 2]>, outcome: Outcome) -> Self {
+        let crashes = match (outcome, path.last()) {
+            (Outcome::Crash, Some(&at)) => vec![at],
+            _ => Vec::new(),
+        };
+        EpisodeTrace { start, target, path, outcome, crashes }
+    }
+
     /// Where the episode ended: the last path point, or the start if the path is empty.
     pub fn end(&self) -> [f64; 2] {
         self.path.last().copied().unwrap_or([self.start[0], self.start[1]])

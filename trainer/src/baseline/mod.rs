@@ -5,7 +5,7 @@
 //! - [`costmap`]: a rolling costmap built from the laser as the robot drives (costmap_2d's
 //!   obstacle and inflation layers);
 //! - [`plan`]: navfn's global plan on it, replanned at `planner_frequency`;
-//! - the local planner is the expert's dynamic window ([`crate::expert::local`]) configured
+//! - the local planner is the expert's dynamic window ([`navsim::expert::local`]) configured
 //!   as the TurtleBot's dwa_local_planner, checking its roll-outs against the scan and the
 //!   costmap;
 //! - [`recovery`]: move_base's recovery behaviours when the robot makes no progress;
@@ -20,8 +20,8 @@ pub mod params;
 pub mod plan;
 pub mod recovery;
 
-use crate::expert::local::LocalPlanner;
 use costmap::RollingCostmap;
+use navsim::expert::local::LocalPlanner;
 use navsim::pairs::Pair;
 use navsim::rollout::EpisodeRun;
 use navsim::sim::LaserSpec;
@@ -290,15 +290,7 @@ pub fn run_move_base(params: &Checked, env: &mut Env, pair: Pair) -> BaselineEpi
         commands.push((v, omega));
         poses.push(env.pose());
         if let Some(outcome) = transition.outcome {
-            let run = EpisodeRun {
-                outcome,
-                poses,
-                commands,
-                interventions: 0,
-                escapes: 0,
-                detours: 0,
-                reverse_limits: 0,
-            };
+            let run = EpisodeRun { outcome, poses, commands, layers: Default::default() };
             return BaselineEpisode { run, counts: move_base.counts(), step_seconds };
         }
     }

@@ -10,7 +10,7 @@
 //! - [move_base defaults] the move_base node's own defaults, where the TurtleBot sets none;
 //! - [rotate_recovery] the rotate_recovery plugin's defaults.
 
-use crate::expert::local::DwaConfig;
+use navsim::expert::local::DwaConfig;
 use navsim::sim::robot::{MAX_ANGULAR, PERIOD};
 use std::fmt;
 

@@ -10,8 +10,8 @@
 //! enough to hold the goal; this is what such a costmap gives outside the sensor's reach.)
 
 use super::costmap::{INSCRIBED_INFLATED_OBSTACLE, RollingCostmap, padded_cells, padded_distances};
-use crate::expert::global::NavigationFunction;
-use crate::expert::local::Guide;
+use navsim::expert::global::NavigationFunction;
+use navsim::expert::local::Guide;
 
 /// navfn's cost of a free cell.
 const COST_NEUTRAL: f64 = 50.0;

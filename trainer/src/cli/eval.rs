@@ -1,15 +1,12 @@
 //! `trainer eval`.
 
 use crate::baseline::MoveBaseParams;
-use crate::eval::{Driver, EvalReport, Evaluated, evaluate_map, summarise};
+use crate::eval::{Driver, evaluate_map};
 use crate::rl::checkpoint::{Checkpoint, CheckpointError};
 use crate::rl::export::export_checkpoint;
-use controller::detour::DetourConfig;
-use controller::escape::EscapeConfig;
-use controller::layers::LayerConfig;
-use controller::safety::SafetyConfig;
+use controller::layers::{LayerConfig, LayerSelection};
+use navsim::evaluation::{Episode, Report};
 use navsim::maps::episodes::to_json_lines;
-use navsim::maps::generate::family_of;
 use navsim::maps::resolve_world;
 use navsim::pairs::{self, EVALUATION_PAIRS};
 use navsim::rollout::Recording;
@@ -18,7 +15,6 @@ use navsim::sim::env::EpisodeConfig;
 use navsim::sim::robot::Integrator;
 use policy_core::Policy;
 use policy_core::weights::NumericKind;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// What drives the robot in `trainer eval` and `trainer study`: a policy, through the
@@ -34,33 +30,13 @@ pub struct DriverArgs {
     /// the TurtleBot's parameters (`docs/baseline.md`). It sees what the policy sees.
     #[arg(long, value_enum)]
     pub planner: Option<PlannerArg>,
-    /// Run the policy through the firmware controller's laser safety field
-    /// (`controller::safety`, the Kobuki's parameters): the command is limited
-    /// so that the robot can stop before any return of the whole 270 deg scan.
-    #[arg(long, conflicts_with = "planner")]
-    pub safety_field: bool,
-    /// Run the policy through the firmware controller's deadlock escape
-    /// (`controller::escape`, the Kobuki's parameters): while 2 s of commands net under 5 cm
-    /// and 0.2 rad, noise is added to the next 2 s of them. Seeded: the evaluation stays
-    /// deterministic.
-    #[arg(long, conflicts_with = "planner")]
-    pub escape: bool,
-    /// The escape's noise stds of v (m/s) and omega (rad/s), instead of the Kobuki's 0.1,0.2.
-    #[arg(long, value_parser = parse_std_pair, requires = "escape", value_name = "V,OMEGA")]
+    /// The firmware controller's layers the policy runs through, with the Kobuki's parameters.
+    #[arg(long, default_value = "all", value_name = "LAYERS", help = controller::layers::selection::HELP, conflicts_with = "planner")]
+    pub layers: LayerSelection,
+    /// The escape's noise stds of v (m/s) and omega (rad/s), instead of the Kobuki's 0.1,0.2
+    /// (with the escape among the layers).
+    #[arg(long, value_parser = parse_std_pair, value_name = "V,OMEGA", conflicts_with = "planner")]
     pub escape_std: Option<[f32; 2]>,
-    /// Run the policy through the firmware controller's detour (`controller::detour`, the
-    /// Kobuki's parameters): after 10 s without getting 0.25 m closer to the target, the
-    /// controller follows the boundary in the way until it is closer and the way is free.
-    #[arg(long, conflicts_with = "planner")]
-    pub detour: bool,
-    /// Run the policy through the firmware controller's rear limit (`controller::layers`):
-    /// no reversing into the 90 deg the laser does not see.
-    #[arg(long, conflicts_with = "planner")]
-    pub rear_limit: bool,
-    /// Every layer of the firmware controller, as it runs on the robot: detour, escape,
-    /// field, rear limit.
-    #[arg(long, conflicts_with_all = ["planner", "safety_field", "escape", "detour", "rear_limit"])]
-    pub all_layers: bool,
 }
 
 /// `--planner`.
@@ -71,21 +47,17 @@ pub enum PlannerArg {
 }
 
 impl DriverArgs {
-    /// The deadlock escape these flags ask for.
-    fn escape_config(&self) -> Option<EscapeConfig> {
-        let noise_std = self.escape_std.unwrap_or(EscapeConfig::KOBUKI.noise_std);
-        (self.escape || self.all_layers).then_some(EscapeConfig { noise_std, ..EscapeConfig::KOBUKI })
-    }
-
-    /// The controller's layers these flags ask for.
-    pub fn layer_config(&self) -> LayerConfig {
-        let all = self.all_layers;
-        LayerConfig {
-            detour: (self.detour || all).then_some(DetourConfig::KOBUKI),
-            escape: self.escape_config(),
-            safety_field: (self.safety_field || all).then_some(SafetyConfig::KOBUKI),
-            rear_limit: self.rear_limit || all,
+    /// The controller's layers these flags ask for; `--escape-std` without the escape is
+    /// refused.
+    pub fn layer_config(&self) -> Result<LayerConfig, String> {
+        let mut config = self.layers.config();
+        if let Some(noise_std) = self.escape_std {
+            let escape = config.escape.as_mut().ok_or_else(|| {
+                format!("--escape-std sets the escape's noise, and --layers {} has no escape", self.layers)
+            })?;
+            escape.noise_std = noise_std;
         }
+        Ok(config)
     }
 
     /// What the run is called in reports: the policy's path or the planner's name.
@@ -113,7 +85,7 @@ impl DriverArgs {
         };
         let bytes = policy_bytes(path)?;
         let policy = Policy::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        let layers = crate::eval::layers_for(laser, self.layer_config())?;
+        let layers = navsim::rollout::layers_for(laser, self.layer_config()?)?;
         Ok(run(Driver::Policy { policy: &policy, layers: layers.as_ref() }))
     }
 }
@@ -135,7 +107,7 @@ pub struct EvalArgs {
     /// map frame), with a single map in --maps.
     #[arg(long)]
     pub pairs: Option<PathBuf>,
-    /// Write every trajectory (JSON lines, for `trainer maps render --episodes`).
+    /// Write every trajectory (JSON lines, for `trainer maps render --trajectories`).
     #[arg(long)]
     pub trajectories: Option<PathBuf>,
     /// Record every episode of a policy as MCAP (map, scan, pose, target, the command before
@@ -228,6 +200,8 @@ pub(crate) fn map_pairs(
 
 /// Evaluates and prints.
 pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
+    // A bad --escape-std is refused before any map is read.
+    args.driver.layer_config()?;
     let maps = navsim::maps::validation::expand(&args.maps);
     if args.pairs.is_some() && maps.len() != 1 {
         return Err("--pairs needs exactly one map in --maps".into());
@@ -257,59 +231,20 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(recording) = recording {
         recording.finish()?;
     }
-    let mut report = EvalReport::default();
-    let mut all: Vec<Evaluated> = Vec::new();
-    let mut families: BTreeMap<&str, (usize, Vec<Evaluated>)> = BTreeMap::new();
-    for (name, episodes) in evaluated {
-        report.maps.insert(name.clone(), summarise(&episodes));
-        let family = families.entry(family_of(name)).or_default();
-        family.0 += 1;
-        family.1.extend(episodes.iter().cloned());
-        all.extend(episodes);
-    }
-    report.overall = summarise(&all);
-    for (family, (map_count, episodes)) in families {
-        if map_count > 1 {
-            report.families.insert(family.to_string(), summarise(&episodes));
-        }
-    }
+    let all: Vec<(String, Episode)> = evaluated
+        .into_iter()
+        .flat_map(|(name, episodes)| episodes.into_iter().map(|e| (name.clone(), e)))
+        .collect();
+    let report = Report::of(&all);
     if let Some(path) = &args.trajectories {
-        let traces: Vec<_> = all.iter().map(|e| e.trace.clone()).collect();
+        let traces: Vec<_> = all.iter().map(|(_, e)| e.trace.clone()).collect();
         navsim::files::write_atomically(path, to_json_lines(&traces).as_bytes())
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
-        let ratio = |r: Option<f64>| r.map_or("-".to_string(), |r| format!("{r:.2}"));
-        let overall = ("overall".to_string(), report.overall.clone());
-        for (name, r) in report.maps.iter().chain(&report.families).chain([(&overall.0, &overall.1)]) {
-            let share = |n: usize| 100.0 * n as f64 / r.steps.max(1) as f64;
-            let recoveries = if args.driver.planner.is_some() {
-                format!(
-                    ", {} recoveries ({:.0} s rotating), {} aborted",
-                    r.recoveries, r.recovery_seconds, r.aborted
-                )
-            } else {
-                format!(
-                    "; of {} periods: detour {:.1}%, escape {:.1}%, field {:.1}%, rear limit {:.1}%",
-                    r.steps,
-                    share(r.detours),
-                    share(r.escapes),
-                    share(r.safety_interventions),
-                    share(r.reverse_limits)
-                )
-            };
-            println!(
-                "{name:>14}: {} episodes, success {:.1}%, timeout {:.1}%, crash {:.1}%, lambda_d {}, lambda_t {}{recoveries}",
-                r.episodes,
-                100.0 * r.success,
-                100.0 * r.timeout,
-                100.0 * r.crash,
-                ratio(r.lambda_d),
-                ratio(r.lambda_t)
-            );
-        }
+        report.lines().iter().for_each(|line| println!("{line}"));
     }
     Ok(())
 }
@@ -318,6 +253,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), Box<dyn std::error::Error>> {
 mod tests {
     use super::*;
     use clap::Parser;
+    use controller::escape::EscapeConfig;
 
     #[derive(Parser)]
     struct Cli {
@@ -326,17 +262,20 @@ mod tests {
     }
 
     #[test]
-    fn the_escape_is_off_unless_asked_and_its_std_needs_it() {
+    fn every_layer_runs_unless_asked_and_the_escape_std_needs_the_escape() {
         let parse = |extra: &[&str]| Cli::try_parse_from([&["eval", "--policy", "p"], extra].concat());
-        assert_eq!(parse(&[]).unwrap().args.driver.escape_config(), None);
-        assert_eq!(parse(&["--escape"]).unwrap().args.driver.escape_config(), Some(EscapeConfig::KOBUKI));
-        let tuned =
-            parse(&["--escape", "--escape-std", "0.05,0.1"]).unwrap().args.driver.escape_config().unwrap();
-        assert_eq!(tuned, EscapeConfig { noise_std: [0.05, 0.1], ..EscapeConfig::KOBUKI });
-        assert!(parse(&["--escape-std", "0.05,0.1"]).is_err(), "without --escape");
+        let config = |extra: &[&str]| parse(extra).unwrap().args.driver.layer_config();
+        assert_eq!(config(&[]), Ok(LayerConfig::KOBUKI), "the deployed configuration by default");
+        assert_eq!(config(&["--layers", "none"]), Ok(LayerConfig::OFF));
+        let tuned = config(&["--layers", "field,escape", "--escape-std", "0.05,0.1"]).unwrap();
+        let kobuki = LayerConfig::KOBUKI;
+        assert_eq!(tuned.escape, Some(EscapeConfig { noise_std: [0.05, 0.1], ..EscapeConfig::KOBUKI }));
+        assert_eq!((tuned.safety_field, tuned.detour, tuned.rear_limit), (kobuki.safety_field, None, false));
+        assert!(config(&["--layers", "field", "--escape-std", "0.05,0.1"]).is_err(), "without the escape");
         for bad in ["0.05", "0.05,0.1,0.2", "-0.1,0.2", "0.1,NaN", "a,b"] {
-            assert!(parse(&["--escape", "--escape-std", bad]).is_err(), "{bad}");
+            assert!(parse(&["--escape-std", bad]).is_err(), "{bad}");
         }
+        assert!(parse(&["--layers", "safety"]).is_err(), "an unknown layer");
     }
 
     #[test]
@@ -346,8 +285,11 @@ mod tests {
         assert_eq!(args.driver.planner, Some(PlannerArg::MoveBase));
         assert!(parse(&[]).is_err(), "neither a policy nor a planner");
         assert!(parse(&["--planner", "move-base", "--policy", "p"]).is_err(), "both");
-        assert!(parse(&["--planner", "move-base", "--safety-field"]).is_err(), "the layers are the policy's");
-        assert!(parse(&["--planner", "move-base", "--escape"]).is_err());
+        assert!(
+            parse(&["--planner", "move-base", "--layers", "field"]).is_err(),
+            "the layers are the policy's"
+        );
+        assert!(parse(&["--planner", "move-base", "--escape-std", "0.1,0.1"]).is_err());
         assert!(parse(&["--planner", "dwb"]).is_err(), "an unknown planner");
     }
 }

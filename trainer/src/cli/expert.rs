@@ -2,7 +2,7 @@
 
 use super::args::Architecture;
 use crate::demos::record;
-use crate::expert::Expert;
+use navsim::expert::Expert;
 use navsim::maps::resolve_world;
 use navsim::sim::env::{Env, EpisodeConfig, Outcome};
 use navsim::sim::world::World;
@@ -81,16 +81,16 @@ pub fn expert_eval(args: &ExpertEvalArgs) -> Result<(), Box<dyn std::error::Erro
 /// `trainer demos`.
 #[derive(clap::Args)]
 pub struct DemosArgs {
-    /// A recipe of the paper: s10, s1000 (on simple), c1000 (on complex), 123_1500 (on tm1,
-    /// tm2, tm3). Sets --maps and --trajectories.
-    #[arg(long, conflicts_with_all = ["maps", "trajectories"])]
-    pub recipe: Option<String>,
+    /// A demonstration set of the paper: s10, s1000 (on simple), c1000 (on complex),
+    /// 123_1500 (on tm1, tm2, tm3). Sets --maps and --count.
+    #[arg(long, conflicts_with_all = ["maps", "count"])]
+    pub demo_set: Option<String>,
     /// Maps (built-in names or YAML files), comma-separated; each episode picks one uniformly.
     #[arg(long, value_delimiter = ',')]
     pub maps: Vec<String>,
     /// Successful expert trajectories to record.
     #[arg(long)]
-    pub trajectories: Option<usize>,
+    pub count: Option<usize>,
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -104,18 +104,18 @@ pub struct DemosArgs {
 
 /// Records demonstrations.
 pub fn demos(args: &DemosArgs) -> Result<(), Box<dyn std::error::Error>> {
-    let (maps, trajectories): (Vec<String>, usize) = match &args.recipe {
+    let (maps, trajectories): (Vec<String>, usize) = match &args.demo_set {
         Some(name) => {
-            let (_, maps, n) = crate::demos::DEMO_RECIPES
-                .iter()
-                .find(|(r, _, _)| r == name)
-                .ok_or_else(|| format!("unknown recipe {name}: one of s10, s1000, c1000, 123_1500"))?;
+            let (_, maps, n) =
+                crate::demos::DEMO_RECIPES.iter().find(|(r, _, _)| r == name).ok_or_else(|| {
+                    format!("unknown demonstration set {name}: one of s10, s1000, c1000, 123_1500")
+                })?;
             (maps.iter().map(|m| m.to_string()).collect(), *n)
         }
         None => {
-            let n = args.trajectories.ok_or("give --recipe, or --maps and --trajectories")?;
+            let n = args.count.ok_or("give --demo-set, or --maps and --count")?;
             if args.maps.is_empty() {
-                return Err("give --recipe, or --maps and --trajectories".into());
+                return Err("give --demo-set, or --maps and --count".into());
             }
             (args.maps.clone(), n)
         }

@@ -28,9 +28,10 @@ pub enum Init {
 
 #[derive(clap::Args)]
 pub struct ExportArgs {
-    /// Where the parameters come from (or give --checkpoint).
+    /// An untrained network: He-initialised or the hand-made homing baseline (or give
+    /// --checkpoint).
     #[arg(long, value_enum, required_unless_present = "checkpoint", conflicts_with = "checkpoint")]
-    pub init: Option<Init>,
+    pub untrained: Option<Init>,
     /// Export the policy of this checkpoint (`trainer rl`'s `RUN/checkpoint.bin`); int8 is
     /// calibrated on observations the policy meets in the simulator. --hidden,
     /// --architecture and --seed then come from the checkpoint.
@@ -39,7 +40,7 @@ pub struct ExportArgs {
     /// Hidden layer widths, comma-separated (the paper's network: 1000,300,100).
     #[arg(long, value_delimiter = ',', default_value = "1000,300,100")]
     pub hidden: Vec<usize>,
-    /// The network's observation and hidden activation (--init he).
+    /// The network's observation and hidden activation (--untrained he).
     #[arg(long, value_enum, default_value = "paper")]
     pub architecture: Architecture,
     /// Seed of the initialisation.
@@ -50,7 +51,7 @@ pub struct ExportArgs {
     pub numeric: Numeric,
     /// Model name stored in the file's provenance [default: the run's name for --checkpoint
     /// (the folder holding `checkpoint.bin`, or the zoo folder above its `rl/`),
-    /// "example-random" for --init he, "homing-baseline" for --init homing].
+    /// "example-random" for --untrained he, "homing-baseline" for --untrained homing].
     #[arg(long)]
     pub name: Option<String>,
     /// Git commit stored in the file's provenance [default: `git rev-parse HEAD` of the current
@@ -77,8 +78,8 @@ pub fn run(args: &ExportArgs) -> Result<(), Box<dyn std::error::Error>> {
         Numeric::Int8 => NumericKind::Int8,
     };
     let git_commit = args.git_commit.clone().unwrap_or_else(current_commit);
-    let Some(init) = args.init else {
-        let path = args.checkpoint.as_ref().ok_or("give --init or --checkpoint")?;
+    let Some(init) = args.untrained else {
+        let path = args.checkpoint.as_ref().ok_or("give --untrained or --checkpoint")?;
         let c = Checkpoint::load(path)?;
         let name = match &args.name {
             Some(name) => name.clone(),

@@ -36,7 +36,7 @@ pub struct RenderArgs {
     /// Episodes to draw: JSON lines of {start: [x, y, theta], target: [x, y], path: [[x, y], ...],
     /// outcome: "success" | "timeout" | "crash", crashes: [[x, y], ...]}, map-frame metres.
     #[arg(long)]
-    episodes: Option<PathBuf>,
+    trajectories: Option<PathBuf>,
     /// Pixels per map cell [default: enough for about 800 pixels on the long side].
     #[arg(long)]
     scale: Option<usize>,
@@ -73,7 +73,7 @@ pub fn run(command: &MapsCommand) -> Result<(), Box<dyn std::error::Error>> {
         MapsCommand::List => list(),
         MapsCommand::Render(args) => {
             let map = resolve_map(&args.map)?;
-            let traces = args.episodes.as_deref().map(read_traces).transpose()?.unwrap_or_default();
+            let traces = args.trajectories.as_deref().map(read_traces).transpose()?.unwrap_or_default();
             let scale = args.scale.unwrap_or_else(|| render::default_scale(&map.grid));
             if scale == 0 {
                 return Err("--scale must be at least 1".into());

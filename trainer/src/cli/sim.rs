@@ -78,7 +78,7 @@ pub enum BenchCommand {
         iterations: usize,
         /// Behaviour-cloning steps to time.
         #[arg(long, default_value_t = 1000)]
-        bc_steps: usize,
+        il_steps: usize,
         /// Print JSON: {"seconds_per_iteration": .., "parts": {..}, "bc_step_ms": ..,
         /// "gemm_gmacs": .., "reference_gemm_gmacs": .., "sim_steps_per_sec_per_core": .., ..}.
         #[arg(long)]
@@ -88,12 +88,12 @@ pub enum BenchCommand {
     /// policy's step on the same scans beside it), its work per period, and from that the
     /// estimated Cortex-M4F instructions and RAM against the firmware's budgets.
     Baseline {
-        /// Maps to drive on, each on its first --pairs fixed evaluation pairs.
+        /// Maps to drive on, each on its first --episodes fixed evaluation pairs.
         #[arg(long, value_delimiter = ',', default_value = "maze,clutter")]
         maps: Vec<String>,
         /// Pairs per map.
         #[arg(long, default_value_t = 10)]
-        pairs: usize,
+        episodes: usize,
         /// The policy timed beside it.
         #[arg(long, default_value = "weights/default-int8.postcard")]
         policy: std::path::PathBuf,
@@ -107,13 +107,13 @@ pub enum BenchCommand {
 pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
     let (map, seconds, json) = match command {
         BenchCommand::Sim { map, seconds, json } => (map, seconds, json),
-        BenchCommand::Baseline { maps, pairs, policy, json } => {
-            return bench_baseline(maps, *pairs, policy, *json);
+        BenchCommand::Baseline { maps, episodes, policy, json } => {
+            return bench_baseline(maps, *episodes, policy, *json);
         }
-        BenchCommand::Learn { steps_per_iteration, fisher_subsample, iterations, bc_steps, json } => {
-            if *steps_per_iteration == 0 || *iterations == 0 || *bc_steps == 0 {
+        BenchCommand::Learn { steps_per_iteration, fisher_subsample, iterations, il_steps, json } => {
+            if *steps_per_iteration == 0 || *iterations == 0 || *il_steps == 0 {
                 return Err(
-                    "bench learn: --steps-per-iteration, --iterations and --bc-steps must be at least 1"
+                    "bench learn: --steps-per-iteration, --iterations and --il-steps must be at least 1"
                         .into(),
                 );
             }
@@ -122,7 +122,7 @@ pub fn bench(command: &BenchCommand) -> Result<(), Box<dyn std::error::Error>> {
                 fisher_subsample: *fisher_subsample,
                 ..RlConfig::default()
             };
-            let r = bench_learn(config, *iterations, *bc_steps)?;
+            let r = bench_learn(config, *iterations, *il_steps)?;
             if *json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {

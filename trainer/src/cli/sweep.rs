@@ -1,11 +1,11 @@
 //! `trainer sweep`: plan, run (Slurm or local), follow and summarise many zoo runs.
 
+use crate::sweep::SweepBudget;
 use crate::sweep::collect::{collect, table};
 use crate::sweep::local::run_local;
 use crate::sweep::plan::{PlanRequest, Resources, plan};
 use crate::sweep::status::status;
 use crate::sweep::task::run_task;
-use crate::sweep::{SweepBudget, SweepError};
 use crate::zoo::Budget;
 use std::path::PathBuf;
 
@@ -69,8 +69,8 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = Budget::default().il_steps)]
     pub il_steps: usize,
     /// A setting to sweep, KEY=V1,V2,... (an RL config field); repeatable, all combinations.
-    #[arg(long = "set", value_name = "KEY=V1,V2")]
-    pub settings: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=V1,V2", value_parser = parse_axis)]
+    pub settings: Vec<(String, Vec<String>)>,
     /// The sweep folder to create (on a filesystem every node sees).
     #[arg(long, short)]
     pub out: PathBuf,
@@ -111,31 +111,29 @@ fn default_time(iterations: usize, steps: usize) -> String {
     format!("{:02}:{:02}:{:02}", seconds / 3600, seconds / 60 % 60, seconds % 60)
 }
 
-fn parse_settings(settings: &[String]) -> Result<Vec<(String, Vec<String>)>, SweepError> {
-    settings
-        .iter()
-        .map(|s| {
-            let (key, values) = s
-                .split_once('=')
-                .ok_or_else(|| SweepError::Plan(format!("--set {s}: expected KEY=V1,V2,...")))?;
-            // Commas inside brackets belong to one value (an array such as [0.5,0.75]).
-            let (mut values_out, mut depth, mut current) = (Vec::new(), 0i32, String::new());
-            for c in values.chars() {
-                match c {
-                    '[' => depth += 1,
-                    ']' => depth -= 1,
-                    ',' if depth == 0 => {
-                        values_out.push(std::mem::take(&mut current));
-                        continue;
-                    }
-                    _ => {}
-                }
-                current.push(c);
+/// `--set KEY=V1,V2,...`: the key and its values; commas inside brackets belong to one value
+/// (an array such as [0.5,0.75]).
+fn parse_axis(text: &str) -> Result<(String, Vec<String>), String> {
+    let (key, values) = text.split_once('=').ok_or_else(|| format!("{text:?}: expected KEY=V1,V2,..."))?;
+    let (mut values_out, mut depth, mut current) = (Vec::new(), 0i32, String::new());
+    for c in values.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            ',' if depth == 0 => {
+                values_out.push(std::mem::take(&mut current));
+                continue;
             }
-            values_out.push(current);
-            Ok((key.trim().to_string(), values_out.into_iter().filter(|v| !v.is_empty()).collect()))
-        })
-        .collect()
+            _ => {}
+        }
+        current.push(c);
+    }
+    values_out.push(current);
+    let values: Vec<String> = values_out.into_iter().filter(|v| !v.is_empty()).collect();
+    if key.trim().is_empty() || values.is_empty() {
+        return Err(format!("{text:?}: expected KEY=V1,V2,..."));
+    }
+    Ok((key.trim().to_string(), values))
 }
 
 /// Runs a sweep subcommand.
@@ -149,7 +147,7 @@ pub fn run(command: &SweepCommand) -> Result<(), Box<dyn std::error::Error>> {
             let request = PlanRequest {
                 recipes: args.recipes.clone(),
                 seeds: args.seeds.clone(),
-                settings: parse_settings(&args.settings)?,
+                settings: args.settings.clone(),
                 budget: SweepBudget {
                     il_steps: args.il_steps,
                     iterations: args.iterations,
@@ -244,12 +242,12 @@ mod tests {
 
     #[test]
     fn setting_values_split_on_commas_outside_brackets() {
-        let parsed =
-            parse_settings(&["max_kl=0.001,0.002".into(), "initial_std=[0.5,0.75],[0.3,0.6]".into()])
-                .unwrap();
-        assert_eq!(parsed[0], ("max_kl".to_string(), vec!["0.001".to_string(), "0.002".to_string()]));
-        assert_eq!(parsed[1].1, vec!["[0.5,0.75]".to_string(), "[0.3,0.6]".to_string()]);
-        assert!(parse_settings(&["max_kl".into()]).is_err());
+        let first = parse_axis("max_kl=0.001,0.002").unwrap();
+        assert_eq!(first, ("max_kl".to_string(), vec!["0.001".to_string(), "0.002".to_string()]));
+        let second = parse_axis("initial_std=[0.5,0.75],[0.3,0.6]").unwrap();
+        assert_eq!(second.1, vec!["[0.5,0.75]".to_string(), "[0.3,0.6]".to_string()]);
+        assert!(parse_axis("max_kl").is_err());
+        assert!(parse_axis("max_kl=").is_err());
         assert_eq!(default_time(1000, 60_000), "04:40:00");
     }
 }

@@ -4,9 +4,9 @@
 
 use super::status::{Status, status};
 use super::{SweepError, Task};
-use crate::eval::{EvalReport, EvalResult};
 use crate::plot::{Curve, DEFAULT_WINDOW, curves, eval_bars, read_metrics};
 use crate::reproduction::{TEST_MAPS, evaluate};
+use navsim::evaluation::{Report, Summary};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::error::Error;
@@ -42,7 +42,7 @@ pub struct TaskResult {
     /// Seed.
     pub seed: u64,
     /// On the test maps.
-    pub test_maps: EvalResult,
+    pub test_maps: Summary,
 }
 
 /// A recipe and setting over its seeds.
@@ -111,7 +111,7 @@ pub fn table(results: &SweepResults) -> String {
 /// Evaluates and writes `results.json`, `results.md`, `curves.png` and `bars.png` into
 /// `dir`; `episodes` fixed pairs per test map.
 pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Error>> {
-    let mut groups: BTreeMap<(usize, String), Vec<(Task, EvalResult)>> = BTreeMap::new();
+    let mut groups: BTreeMap<(usize, String), Vec<(Task, Summary)>> = BTreeMap::new();
     let mut first_index: BTreeMap<String, usize> = BTreeMap::new();
     let mut skipped = Vec::new();
     let mut runs: Vec<Curve> = Vec::new();
@@ -146,7 +146,7 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
     let groups: Vec<GroupResult> = groups
         .into_iter()
         .map(|((_, group), members)| {
-            let rates = |f: fn(&EvalResult) -> f64| members.iter().map(|(_, r)| f(r)).collect::<Vec<f64>>();
+            let rates = |f: fn(&Summary) -> f64| members.iter().map(|(_, r)| f(r)).collect::<Vec<f64>>();
             GroupResult {
                 group,
                 success: Spread::of(&rates(|r| r.success)),
@@ -174,20 +174,20 @@ pub fn collect(dir: &Path, episodes: usize) -> Result<SweepResults, Box<dyn Erro
     if !runs.is_empty() {
         curves(&runs, DEFAULT_WINDOW, &dir.join("curves.png"))?;
     }
-    let bars: Vec<(String, EvalReport)> = results
+    let bars: Vec<(String, Report)> = results
         .groups
         .iter()
         .map(|g| {
-            let mean = EvalResult {
+            let mean = Summary {
                 episodes: g.tasks.iter().map(|t| t.test_maps.episodes).sum(),
                 success: g.success.mean,
                 timeout: g.timeout.mean,
                 crash: g.crash.mean,
                 lambda_d: None,
                 lambda_t: None,
-                ..EvalResult::default()
+                ..Summary::default()
             };
-            (g.group.clone(), EvalReport { overall: mean, maps: BTreeMap::new(), families: BTreeMap::new() })
+            (g.group.clone(), Report { overall: mean, maps: BTreeMap::new(), families: BTreeMap::new() })
         })
         .collect();
     if !bars.is_empty() {

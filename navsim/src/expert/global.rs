@@ -6,9 +6,9 @@
 //! (costmap_2d inflation: cost ~ exp(-scaling · (distance - inscribed radius))).
 
 use super::local::Guide;
-use navsim::sim::navigation::dijkstra_8_from;
-use navsim::sim::robot::RADIUS;
-use navsim::sim::world::World;
+use crate::sim::navigation::dijkstra_8_from;
+use crate::sim::robot::RADIUS;
+use crate::sim::world::World;
 
 /// Clearance below which a cell is "inscribed" for planning, m: the robot radius plus the
 /// margin the local planner keeps (its own clearance test is conservative by about one local

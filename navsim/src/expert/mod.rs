@@ -6,10 +6,10 @@
 pub mod global;
 pub mod local;
 
+use crate::sim::env::{Env, Outcome};
+use crate::sim::robot;
 use global::NavigationFunction;
 use local::{DwaConfig, LocalPlanner};
-use navsim::sim::env::{Env, Outcome};
-use navsim::sim::robot;
 
 /// The result of one expert episode.
 #[derive(Clone, Debug, PartialEq)]
@@ -63,9 +63,9 @@ impl Expert {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use navsim::sim::env::EpisodeConfig;
-    use navsim::sim::grid::{Cell, Grid};
-    use navsim::sim::world::World;
+    use crate::sim::env::EpisodeConfig;
+    use crate::sim::grid::{Cell, Grid};
+    use crate::sim::world::World;
     use std::sync::Arc;
 
     /// An 8 m x 6 m room split by a wall with a 1 m door, with a pillar and a box.

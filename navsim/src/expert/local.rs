@@ -10,10 +10,10 @@
 //! ([`super::global::NavigationFunction`]), and the map-less move_base baseline
 //! (`crate::baseline`), whose guide is its rolling costmap's plan.
 
-use navsim::sim::distance::DistanceField;
-use navsim::sim::grid::{Cell, Grid};
-use navsim::sim::raycast::LaserSpec;
-use navsim::sim::robot::{PERIOD, Pose, RADIUS, integrate_arc, wrap_angle};
+use crate::sim::distance::DistanceField;
+use crate::sim::grid::{Cell, Grid};
+use crate::sim::raycast::LaserSpec;
+use crate::sim::robot::{PERIOD, Pose, RADIUS, integrate_arc, wrap_angle};
 
 /// Limits and weights of the local planner. Defaults follow the TurtleBot's
 /// `dwa_local_planner_params.yaml` where it has them (max_vel_x 0.5, acc_lim_x 1.0,

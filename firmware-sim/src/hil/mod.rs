@@ -200,8 +200,10 @@ fn record_episode(recording: &mut Recording, world: &World, pair: Pair, episode:
             sample.state,
         );
     }
+    // The last scan with the pose it was cast from: a scan and a pose recorded together are
+    // always a pair (the robot's final pose is at most one scan period, 25 ms, further on).
     if let Some(last) = episode.samples.last() {
-        recording.end(&last.scan.ranges, episode.robot.pose, pair.target, episode.outcome);
+        recording.end(&last.scan.ranges, last.scan.pose, pair.target, episode.outcome);
     }
 }
 

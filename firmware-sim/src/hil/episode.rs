@@ -182,7 +182,7 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
     let mut image_stalled = false;
     let (mut samples, mut scans_seen) = (Vec::new(), 0);
     let mut path = vec![[pair.start[0], pair.start[1]]];
-    let mut heartbeats_at_goal = 0;
+    let (mut heartbeats_at_goal, mut heartbeats_seen) = (0, 0);
     let outcome = loop {
         std::thread::sleep(POLL);
         if let Some(why) = exited(&mut qemu)? {
@@ -202,14 +202,15 @@ pub fn run_episode(setup: &EpisodeSetup, world: World, pair: Pair) -> Result<Hil
                 host.device_send(&line).map_err(io)?;
                 host_bytes_sent += line.len();
                 goal_sent_ms = Some(now_ms);
-                heartbeats_at_goal = telemetry.heartbeats;
+                (heartbeats_at_goal, heartbeats_seen) = (telemetry.heartbeats, telemetry.heartbeats);
             } else if started.elapsed() > BOOT_TIMEOUT {
                 return Err(err(format!("the image sent no boot frame within {BOOT_TIMEOUT:?}")));
             }
             continue;
         };
         let live = robot.live();
-        if telemetry.heartbeats as usize > heartbeats_at_goal as usize + path.len() - 1 {
+        if telemetry.heartbeats != heartbeats_seen {
+            heartbeats_seen = telemetry.heartbeats;
             path.push([live.pose[0], live.pose[1]]);
         }
         if setup.record && live.scans != scans_seen {

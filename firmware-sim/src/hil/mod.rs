@@ -17,7 +17,7 @@ use crate::sil::kobuki::{body_velocity, wheel_speeds};
 use crate::sil::realtime::{Devices, OutputFaults};
 use controller::can::ClockSource;
 use controller::can::LayerActions;
-use controller::layers::LayerConfig;
+use controller::layers::{LayerConfig, Layers};
 use episode::{EpisodeSetup, HilEpisode, image_in, run_episode};
 use navsim::evaluation::{Episode, ExpertReference, Report};
 use navsim::maps::resolve_map;
@@ -158,15 +158,12 @@ pub fn build_image(setup: &CortexM, weights: &Path) -> Result<std::path::PathBuf
     Ok(image_in(&folder))
 }
 
-/// `trainer eval` on one pair, every layer on as the board's controller runs them: its
-/// episode loop (`navsim::rollout`) through the controller's own layers.
-fn simulated(policy: &Policy<'_>, world: &World, pair: Pair) -> Result<Episode, CortexMError> {
-    let config = EpisodeConfig::evaluation();
-    let layers =
-        layers_for(&config.laser, LayerConfig::KOBUKI).map_err(|e| err(format!("the layers: {e}")))?;
-    let mut env = Env::new(Arc::new(vec![world.clone()]), config, 0);
-    let run = navsim::rollout::run_through_controller(policy, &mut env, pair, layers.as_ref(), None);
-    Ok(run.evaluated(pair, &env))
+/// `trainer eval` on one pair through `layers` (every layer, as the board's controller runs
+/// them): its episode loop, `navsim::rollout`.
+fn simulated(policy: &Policy<'_>, layers: Option<&Layers>, world: &World, pair: Pair) -> Episode {
+    let mut env = Env::new(Arc::new(vec![world.clone()]), EpisodeConfig::evaluation(), 0);
+    let run = navsim::rollout::run_through_controller(policy, &mut env, pair, layers, None);
+    run.evaluated(pair, &env)
 }
 
 /// One finished episode, for a progress display: its number, how many there are, the map,
@@ -276,6 +273,8 @@ pub fn run(
     }
 
     let mut report = HilReport { flash_bytes, ..HilReport::default() };
+    let layers = layers_for(&EpisodeConfig::evaluation().laser, LayerConfig::KOBUKI)
+        .map_err(|e| err(format!("the layers: {e}")))?;
     let (mut image_episodes, mut simulator_episodes) = (Vec::new(), Vec::new());
     let mut experts: BTreeMap<&str, ExpertReference> = BTreeMap::new();
     for (k, episode) in &episodes {
@@ -284,7 +283,7 @@ pub fn run(
             .entry(name)
             .or_insert_with(|| ExpertReference::new(world.clone(), EpisodeConfig::evaluation()))
             .measure(*pair);
-        let simulator = Episode { expert, ..simulated(&policy, world, *pair)? };
+        let simulator = Episode { expert, ..simulated(&policy, layers.as_ref(), world, *pair) };
         report.same_outcome += usize::from(simulator.outcome == episode.outcome);
         image_episodes.push((name.clone(), Episode { expert, ..episode.evaluated(*pair) }));
         simulator_episodes.push((name.clone(), simulator));
